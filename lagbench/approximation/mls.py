@@ -1,0 +1,159 @@
+"""Weighted least-squares approximations with a linear or quadratic base (Oñate et al. 1996).
+
+Around each star point x_i the field is fitted by a polynomial in the centred, scaled
+coordinate xi = (x - x_i) / h (h = the weighting radius), minimising
+
+    J_i = sum_j w(|x_j - x_i|) (f_j - P(xi_j)^T a)^2        (paper eqs. 25-28)
+
+over the cloud of i (its neighbours and itself). Then a = A_i^{-1} B_i f with the moment
+matrix A_i = sum_j w_ij P_j P_j^T, and every operator is a row D P(0)^T A_i^{-1} B_i: the
+value uses P(0), the gradient dP/dx(0) / h, the Laplacian sum_k d2P/dx_k2(0) / h^2. The
+weight is centred at the star point and frozen while differentiating (the "weighted least
+squares" of Oñate et al.; derivatives of the polynomial, not of the weight). Centring and
+scaling keep A_i of order one whatever l0 is.
+
+A cloud too small or too flat for the base (fewer points than monomials, or a moment
+matrix with reciprocal condition below ``rcond``) falls back to the next lower order; the
+count of such particles is reported by the stepper.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+
+from ..neighbors import NeighborList
+from ..weights import WEIGHTS
+from .base import APPROXIMATIONS
+from .operators import Operators
+
+
+@cache
+def exponents(dim: int, order: int) -> tuple[tuple[int, ...], ...]:
+    """Monomial exponents of total degree <= order: constant, linear, then quadratic."""
+    out = []
+    for degree in range(order + 1):
+        for combo in itertools.combinations_with_replacement(range(dim), degree):
+            out.append(tuple(combo.count(axis) for axis in range(dim)))
+    return tuple(out)
+
+
+def monomials(xi: np.ndarray, order: int) -> np.ndarray:
+    exps = np.array(exponents(xi.shape[1], order))
+    return np.prod(xi[:, None, :] ** exps[None, :, :], axis=2)
+
+
+def derivative_targets(dim: int, order: int, h: float) -> np.ndarray:
+    """Columns: D P(0) for value, d/dx_k (k < dim) and, for order 2, the Laplacian."""
+    exps = exponents(dim, order)
+    m = len(exps)
+    cols = 1 + dim + (1 if order >= 2 else 0)
+    t = np.zeros((m, cols))
+    t[0, 0] = 1.0
+    for row, e in enumerate(exps):
+        if sum(e) == 1:
+            t[row, 1 + e.index(1)] = 1.0 / h
+        if order >= 2 and sum(e) == 2 and max(e) == 2:
+            t[row, 1 + dim] = 2.0 / h**2
+    return t
+
+
+@dataclass(frozen=True)
+class LeastSquares:
+    """Base of ``mls1`` and ``mls2``: weighted least squares of a given order."""
+
+    weight: str = "wendland"
+    rcond: float = 1e-8
+    order = 1
+    min_radius = 1.1
+
+    def operators(self, pairs: NeighborList, l0: float) -> Operators:
+        return least_squares_operators(pairs, self.order, WEIGHTS.resolve(self.weight), self.rcond)
+
+
+@APPROXIMATIONS.register("mls1")
+@dataclass(frozen=True)
+class LinearLeastSquares(LeastSquares):
+    """Linear base [1, x, y]: reproduces linear fields; no second derivatives."""
+
+    order = 1
+    min_radius = 1.1
+
+
+@APPROXIMATIONS.register("mls2")
+@dataclass(frozen=True)
+class QuadraticLeastSquares(LeastSquares):
+    """Quadratic base [1, x, y, x^2, xy, y^2]: reproduces quadratics, so the collocated
+    Laplacian is exact for them. A lattice cloud must hold the diagonal neighbours."""
+
+    order = 2
+    min_radius = 1.5
+
+
+def least_squares_operators(pairs: NeighborList, order: int, weight, rcond: float) -> Operators:
+    h = pairs.radius
+    ops = _fit(pairs, order, weight, rcond)
+    lower = order - 1
+    while lower >= 1 and not ops.valid.all():
+        # Only the particles whose cloud failed are refitted at the lower order.
+        fallback = _fit(pairs, lower, weight, rcond)
+        _substitute(ops, fallback, ~ops.valid & fallback.valid)
+        lower -= 1
+    if not ops.valid.all():
+        # No linear fit either: a Shepard average, and no derivatives.
+        bad = ops.order < 0
+        w = weight(pairs.dist, h)
+        total = pairs.sum(w) + weight.self_weight(h)
+        bad_pair = bad[pairs.i]
+        ops.value[bad_pair] = (w / total[pairs.i])[bad_pair]
+        ops.value_self[bad] = weight.self_weight(h) / total[bad]
+        ops.grad[bad_pair] = 0.0
+        ops.lap[bad_pair] = 0.0
+    return ops
+
+
+def _fit(pairs: NeighborList, order: int, weight, rcond: float) -> Operators:
+    n, dim, h = pairs.n, pairs.rij.shape[1], pairs.radius
+    P = monomials(pairs.rij / h, order)
+    m = P.shape[1]
+    w = weight(pairs.dist, h)
+    w0 = weight.self_weight(h)
+    moments = pairs.sum((w[:, None, None] * P[:, :, None] * P[:, None, :]).reshape(-1, m * m))
+    A = np.asarray(moments).reshape(n, m, m)
+    A[:, 0, 0] += w0  # the star point itself: P(0) = e_0
+    valid = _well_conditioned(A, pairs.counts + 1, m, rcond)
+    A[~valid] = np.eye(m)
+    T = derivative_targets(dim, order, h)
+    G = np.linalg.solve(A, np.broadcast_to(T, (n, m, T.shape[1])))
+    coef = w[:, None] * np.einsum("pm,pmk->pk", P, G[pairs.i])
+    coef[~valid[pairs.i]] = 0.0
+    value_self = np.where(valid, w0 * G[:, 0, 0], 0.0)
+    lap = coef[:, 1 + dim] if order >= 2 else np.zeros(len(w))
+    return Operators(
+        pairs=pairs,
+        value=coef[:, 0],
+        value_self=value_self,
+        grad=np.ascontiguousarray(coef[:, 1 : 1 + dim]),
+        lap=np.ascontiguousarray(lap),
+        valid=valid,
+        order=np.where(valid, order, -1).astype(np.int8),
+    )
+
+
+def _well_conditioned(A: np.ndarray, cloud_size: np.ndarray, m: int, rcond: float) -> np.ndarray:
+    enough = cloud_size >= m
+    eig = np.linalg.eigvalsh(np.where(enough[:, None, None], A, np.eye(m)))
+    ratio = eig[:, 0] / np.maximum(eig[:, -1], np.finfo(float).tiny)
+    return enough & (ratio > rcond)
+
+
+def _substitute(ops: Operators, other: Operators, rows: np.ndarray) -> None:
+    pair_rows = rows[ops.pairs.i]
+    ops.value[pair_rows] = other.value[pair_rows]
+    ops.value_self[rows] = other.value_self[rows]
+    ops.grad[pair_rows] = other.grad[pair_rows]
+    ops.lap[pair_rows] = other.lap[pair_rows]
+    ops.order[rows] = other.order[rows]

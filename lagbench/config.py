@@ -1,0 +1,171 @@
+"""Run configuration: one frozen record of every parameter and strategy of a run.
+
+Defaults are the seed paper's Section 9. A scene may change some of them (its
+``run_defaults``) and adds parameters of its own. ``build_config`` applies ``--set``-style
+overrides, coerces their types and validates the whole, refusing anything it cannot use with
+a message that says what is wrong and what is accepted.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any, get_type_hints
+
+from .approximation import APPROXIMATIONS
+from .errors import ConfigError
+from .free_surface import FREE_SURFACE
+from .gradient import GRADIENTS
+from .laplacian import LAPLACIANS
+from .linsolve import SOLVERS
+from .pressure import PRESSURE_EQUATIONS
+from .registry import coerce_value, parse_spec_string, spec_of
+from .scenes import SCENES
+from .source import SOURCES
+from .walls import WALL_MODELS
+from .weights import WEIGHTS
+
+STRATEGY_FAMILIES = {
+    "approximation": APPROXIMATIONS,
+    "laplacian": LAPLACIANS,
+    "gradient": GRADIENTS,
+    "pressure": PRESSURE_EQUATIONS,
+    "free_surface": FREE_SURFACE,
+    "walls": WALL_MODELS,
+    "solver": SOLVERS,
+    "source": SOURCES,
+    "density_weight": WEIGHTS,
+}
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    scene: str = "dam_break"
+    l0: float = 0.0073
+    """Initial particle spacing (m)."""
+    radius: float = 2.1
+    """Weighting radius in units of l0."""
+    courant: float = 0.2
+    """C = dt |u|max / l0."""
+    dt_max: float = 1e-3
+    dt_min: float = 1e-8
+    """A step below this is a failure (``timestep_collapse``)."""
+    t_end: float = 1.0
+    beta: float = 0.95
+    alpha: float = 1e-6
+    rho: float = 1000.0
+    g: float = 9.81
+    p_limit: float = 50.0
+    """Pressure blow-up bound, in units of the scene's hydrostatic pressure scale."""
+    approximation: Any = "mls2"
+    laplacian: Any = "collocation"
+    gradient: Any = "mps"
+    pressure: Any = "alpha"
+    free_surface: Any = "beta"
+    walls: Any = "mps"
+    solver: Any = "auto"
+    source: Any = "density"
+    density_weight: Any = "mps"
+    scene_params: dict = field(default_factory=dict)
+
+    def strategy(self, family: str):
+        return self._resolved[family]
+
+    def as_dict(self) -> dict[str, Any]:
+        out = {}
+        for f in dataclasses.fields(self):
+            if f.name == "scene_params":
+                continue
+            out[f.name] = (
+                spec_of(self.strategy(f.name)) if f.name in STRATEGY_FAMILIES
+                else getattr(self, f.name)
+            )
+        out["scene_params"] = dict(self.scene_params)
+        return out
+
+
+POSITIVE_KEYS = ("l0", "radius", "courant", "dt_max", "dt_min", "t_end", "rho", "p_limit")
+
+
+def accepted_keys(scene: str) -> list[str]:
+    base = [f.name for f in dataclasses.fields(RunConfig) if f.name not in ("scene", "scene_params")]
+    return base + list(SCENES.parameters(scene))
+
+
+def build_config(scene: str, overrides: dict[str, Any] | None = None) -> RunConfig:
+    """Resolve a scene's configuration with overrides (values may be command-line text)."""
+    scene_cls = SCENES.get_class(scene)
+    hints = get_type_hints(RunConfig)
+    run_fields = {f.name for f in dataclasses.fields(RunConfig)} - {"scene", "scene_params"}
+    values: dict[str, Any] = dict(getattr(scene_cls, "run_defaults", {}))
+    scene_values: dict[str, Any] = {}
+    strategy_params: dict[str, dict[str, Any]] = {}
+    for key, value in (overrides or {}).items():
+        family, dot, param = key.partition(".")
+        if dot and family in STRATEGY_FAMILIES:
+            strategy_params.setdefault(family, {})[param] = value
+        elif key in run_fields:
+            target = hints[key] if key not in STRATEGY_FAMILIES else Any
+            values[key] = coerce_value(value, target, key)
+        elif key in SCENES.parameters(scene):
+            scene_values[key] = value
+        else:
+            raise ConfigError(
+                f"unknown key {key!r} for scene {scene!r}; accepted: {', '.join(accepted_keys(scene))}"
+            )
+    config = RunConfig(scene=scene, scene_params={}, **values)
+    _validate_numbers(config)
+    resolved = _resolve_strategies(config, strategy_params)
+    scene_obj = SCENES.resolve((scene, scene_values))
+    config = dataclasses.replace(config, scene_params=dataclasses.asdict(scene_obj))
+    object.__setattr__(config, "_resolved", resolved)
+    object.__setattr__(config, "_scene", scene_obj)
+    _validate_combination(config)
+    return config
+
+
+def _validate_numbers(config: RunConfig) -> None:
+    for key in POSITIVE_KEYS:
+        value = getattr(config, key)
+        if not value > 0:
+            raise ConfigError(f"{key} must be a positive number, got {value!r}")
+    if config.dt_min >= config.dt_max:
+        raise ConfigError(f"dt_min ({config.dt_min}) must be below dt_max ({config.dt_max})")
+    if config.g < 0:
+        raise ConfigError(f"g must be >= 0 (m/s^2), got {config.g}")
+
+
+def _resolve_strategies(config: RunConfig, extra: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    resolved = {}
+    for family, registry in STRATEGY_FAMILIES.items():
+        spec = getattr(config, family)
+        if isinstance(spec, str):
+            name, params = parse_spec_string(spec)
+        elif isinstance(spec, tuple | list):
+            name, params = spec[0], dict(spec[1])
+        else:
+            resolved[family] = registry.resolve(spec)
+            continue
+        params.update(extra.get(family, {}))
+        # The paper's scalar parameters reach the strategies that take them.
+        declared = registry.parameters(name)
+        for shared in ("beta", "alpha"):
+            if shared in declared and shared not in params:
+                params[shared] = getattr(config, shared)
+        resolved[family] = registry.resolve((name, params))
+    unknown_families = set(extra) - set(STRATEGY_FAMILIES)
+    if unknown_families:
+        raise ConfigError(f"unknown strategy family {sorted(unknown_families)}")
+    return resolved
+
+
+def _validate_combination(config: RunConfig) -> None:
+    approximation = config.strategy("approximation")
+    laplacian = config.strategy("laplacian")
+    if hasattr(laplacian, "check"):
+        laplacian.check(approximation)
+    if config.radius < approximation.min_radius:
+        raise ConfigError(
+            f"radius {config.radius} l0 is too small for approximation {approximation.name!r}: "
+            f"its lattice cloud needs radius >= {approximation.min_radius} l0"
+        )

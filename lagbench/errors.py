@@ -1,0 +1,23 @@
+"""Exceptions with messages meant for a person: what is wrong, and what is accepted."""
+
+
+class LagbenchError(Exception):
+    """Base class of every error lagbench reports to a user."""
+
+
+class ConfigError(LagbenchError, ValueError):
+    """A scene, strategy, parameter or command-line value that cannot be used."""
+
+
+class SimulationFailure(LagbenchError):
+    """A run that stopped for a named numerical reason.
+
+    ``reason`` is a short machine-readable tag (``pressure_blowup``, ``nan``,
+    ``unconverged_solve``, ``degenerate_cloud``, ``particle_escaped``,
+    ``timestep_collapse``); ``detail`` says what was seen.
+    """
+
+    def __init__(self, reason: str, detail: str):
+        super().__init__(f"{reason}: {detail}")
+        self.reason = reason
+        self.detail = detail

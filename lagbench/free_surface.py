@@ -1,0 +1,40 @@
+"""Free-surface detection: which particles get the essential condition p = 0 (eq. 38).
+
+The paper's test (eq. 40) reads "Omega*_i > beta Omega0_i is free surface" with beta < 1.
+With a constant base the volume is the reciprocal of the MPS number density,
+Omega_i ~ 1 / n_i (Section 6: "a sum of the weighting function"), and the test only makes
+sense for the number density with the inequality reversed. lagbench reads it as
+
+    free surface  <=>  n*_i < beta n0  <=>  Omega*_i > Omega0_i / beta,
+
+the test of Koshizuka & Oka (1996) that the paper cites. A bulk lattice particle has
+n = n0 and is never flagged; a particle of the outer row misses about a third of its
+cloud and is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .registry import Registry
+
+FREE_SURFACE = Registry("free_surface")
+
+
+@FREE_SURFACE.register("beta")
+@dataclass(frozen=True)
+class BetaNumberDensity:
+    """Free surface where the number density falls below beta n0 (eq. 40, see module doc)."""
+
+    beta: float = 0.95
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.beta < 1.0:
+            from .errors import ConfigError
+
+            raise ConfigError(f"beta must lie strictly between 0 and 1, got {self.beta}")
+
+    def detect(self, number_density: np.ndarray, n0: float) -> np.ndarray:
+        return number_density < self.beta * n0

@@ -1,0 +1,108 @@
+"""Linear solvers for the pressure system, each returning the residual it reached.
+
+``direct``: SciPy SuperLU. ``amg``: a pyamg hierarchy (Ruge-Stueben, or smoothed
+aggregation for symmetric systems) as preconditioner of BiCGStab, GMRES or CG. ``auto``:
+direct below ``direct_below`` unknowns, where no AMG setup pays for itself, else amg.
+A solve whose relative residual misses the tolerance raises ``unconverged_solve``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pyamg
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .errors import ConfigError, SimulationFailure
+from .registry import Registry
+
+SOLVERS = Registry("solver")
+
+
+@dataclass
+class SolveInfo:
+    iterations: int
+    residual: float
+
+
+def _relative_residual(matrix, x, rhs) -> float:
+    norm = np.linalg.norm(rhs)
+    return float(np.linalg.norm(rhs - matrix @ x) / (norm if norm > 0 else 1.0))
+
+
+def _checked(matrix, x, rhs, iterations, tol, name) -> tuple[np.ndarray, SolveInfo]:
+    residual = _relative_residual(matrix, x, rhs) if np.all(np.isfinite(x)) else float("inf")
+    if not residual <= tol:
+        raise SimulationFailure(
+            "unconverged_solve",
+            f"{name} reached relative residual {residual:.3g} > tol {tol:g} "
+            f"after {iterations} iterations on {len(rhs)} unknowns",
+        )
+    return x, SolveInfo(iterations, residual)
+
+
+@SOLVERS.register("direct")
+@dataclass(frozen=True)
+class DirectSolver:
+    tol: float = 1e-8
+
+    def solve(self, matrix: sp.csr_matrix, rhs: np.ndarray):
+        if len(rhs) == 0:
+            return rhs.copy(), SolveInfo(0, 0.0)
+        try:
+            x = spla.splu(matrix.tocsc()).solve(rhs)
+        except RuntimeError as exc:  # SuperLU: "Factor is exactly singular"
+            raise SimulationFailure("unconverged_solve", f"direct solve failed: {exc}") from None
+        return _checked(matrix, x, rhs, 1, self.tol, "direct solve")
+
+
+@SOLVERS.register("amg")
+@dataclass(frozen=True)
+class AMGSolver:
+    method: str = "ruge_stuben"
+    krylov: str = "bicgstab"
+    tol: float = 1e-8
+    maxiter: int = 200
+
+    def __post_init__(self) -> None:
+        if self.method not in ("ruge_stuben", "smoothed_aggregation"):
+            raise ConfigError(
+                f"amg method must be ruge_stuben or smoothed_aggregation, got {self.method!r}"
+            )
+        if self.krylov not in ("bicgstab", "gmres", "cg"):
+            raise ConfigError(f"amg krylov must be bicgstab, gmres or cg, got {self.krylov!r}")
+
+    def solve(self, matrix: sp.csr_matrix, rhs: np.ndarray):
+        if len(rhs) == 0:
+            return rhs.copy(), SolveInfo(0, 0.0)
+        build = (
+            pyamg.ruge_stuben_solver
+            if self.method == "ruge_stuben"
+            else pyamg.smoothed_aggregation_solver
+        )
+        ml = build(matrix.tocsr())
+        M = ml.aspreconditioner(cycle="V")
+        count = [0]
+
+        def tick(_):
+            count[0] += 1
+
+        krylov = {"bicgstab": spla.bicgstab, "gmres": spla.gmres, "cg": spla.cg}[self.krylov]
+        x, _ = krylov(matrix, rhs, rtol=self.tol, maxiter=self.maxiter, M=M, callback=tick)
+        # The Krylov tolerance is on the preconditioned or recursive residual; check the true
+        # one with a little slack.
+        return _checked(matrix, x, rhs, count[0], 10 * self.tol, f"amg+{self.krylov}")
+
+
+@SOLVERS.register("auto")
+@dataclass(frozen=True)
+class AutoSolver:
+    direct_below: int = 20000
+    tol: float = 1e-8
+
+    def solve(self, matrix: sp.csr_matrix, rhs: np.ndarray):
+        if len(rhs) < self.direct_below:
+            return DirectSolver(tol=self.tol).solve(matrix, rhs)
+        return AMGSolver(tol=self.tol).solve(matrix, rhs)

@@ -1,0 +1,116 @@
+"""Pressure equations (paper eqs. 19 and 43) assembled as one sparse system.
+
+Both are written K p = b with, on each Laplacian row i,
+
+    K = -(dt^2 / rho) lap + alpha I,     b_i = (n*_i - n0) / n0      (see volumes.py)
+
+``incompressible`` is alpha = 0 (eq. 19 with 37); ``alpha`` is the weakly compressible
+eq. 43, alpha in 1/Pa. Free-surface particles are Dirichlet, p = 0, and leave the system.
+Rows the wall model adds (extrapolated wall pressures) are scaled to the size of a
+Laplacian row so that iterative solvers see a balanced matrix.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .errors import ConfigError
+from .laplacian import Stencil
+from .registry import Registry
+
+PRESSURE_EQUATIONS = Registry("pressure")
+
+
+@PRESSURE_EQUATIONS.register("incompressible")
+@dataclass(frozen=True)
+class Incompressible:
+    """dt^2 lap p = rho (Omega* - Omega0) / Omega*  (eqs. 19, 37)."""
+
+    @property
+    def compressibility(self) -> float:
+        return 0.0
+
+
+@PRESSURE_EQUATIONS.register("alpha")
+@dataclass(frozen=True)
+class AlphaCompressible:
+    """dt^2 lap p - rho alpha p = rho (Omega* - Omega0) / Omega*  (eq. 43)."""
+
+    alpha: float = 1e-6
+
+    def __post_init__(self) -> None:
+        if self.alpha < 0:
+            raise ConfigError(f"alpha must be >= 0 (1/Pa), got {self.alpha}")
+
+    @property
+    def compressibility(self) -> float:
+        return self.alpha
+
+
+@dataclass
+class ExtraRows:
+    """Rows p_r - sum_k coef_k p_{col_k} = rhs_r that a wall model adds."""
+
+    rows: np.ndarray
+    col_row: np.ndarray
+    col: np.ndarray
+    coef: np.ndarray
+    rhs: np.ndarray
+
+
+@dataclass
+class PressureSystem:
+    matrix: sp.csr_matrix
+    rhs: np.ndarray
+    unknowns: np.ndarray
+    """Particle index of each unknown."""
+
+
+def assemble(
+    stencil: Stencil,
+    laplacian_rows: np.ndarray,
+    extra: ExtraRows | None,
+    source: np.ndarray,
+    dt: float,
+    rho: float,
+    alpha: float,
+    l0: float,
+) -> PressureSystem:
+    """K p = b over the particles with a Laplacian row or a wall-model row."""
+    n = stencil.n
+    in_system = laplacian_rows.copy()
+    if extra is not None:
+        in_system[extra.rows] = True
+    unknowns = np.flatnonzero(in_system)
+    index = np.full(n, -1, dtype=np.int64)
+    index[unknowns] = np.arange(len(unknowns))
+
+    scale = dt**2 / rho
+    keep = laplacian_rows[stencil.row] & in_system[stencil.col]
+    rows = [index[stencil.row[keep]]]
+    cols = [index[stencil.col[keep]]]
+    vals = [-scale * stencil.offdiag[keep]]
+    lap_idx = np.flatnonzero(laplacian_rows)
+    rows.append(index[lap_idx])
+    cols.append(index[lap_idx])
+    vals.append(-scale * stencil.diag[lap_idx] + alpha)
+    rhs = np.zeros(len(unknowns))
+    rhs[index[lap_idx]] = source[lap_idx]
+
+    if extra is not None and len(extra.rows):
+        # Same order of magnitude as a Laplacian row's diagonal, 2d dt^2 / (rho l0^2).
+        s = 2 * scale / l0**2
+        keep = in_system[extra.col]
+        rows += [index[extra.rows], index[extra.col_row[keep]]]
+        cols += [index[extra.rows], index[extra.col[keep]]]
+        vals += [np.full(len(extra.rows), s), -s * extra.coef[keep]]
+        rhs[index[extra.rows]] = s * extra.rhs
+
+    matrix = sp.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+        shape=(len(unknowns), len(unknowns)),
+    )
+    return PressureSystem(matrix, rhs, unknowns)

@@ -1,0 +1,33 @@
+"""Experimental reference data shipped with the package (see reference_data/README.md)."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from importlib import resources
+
+import numpy as np
+import pandas as pd
+
+
+@lru_cache(maxsize=1)
+def martin_moyce() -> dict[str, pd.DataFrame]:
+    """Martin & Moyce (1952), n^2 = 2 column: Table 2 (front Z against T) and Table 6
+    (residual height H against tau)."""
+    with resources.files("lagbench.data").joinpath("martin_moyce_1952.csv").open() as fh:
+        table = pd.read_csv(fh, comment="#")
+    front = table[table.table == 2][["t_nd", "value"]].rename(columns={"t_nd": "T", "value": "Z"})
+    height = table[table.table == 6][["t_nd", "value"]].rename(
+        columns={"t_nd": "tau", "value": "H"}
+    )
+    return {"front": front.reset_index(drop=True), "height": height.reset_index(drop=True)}
+
+
+def mean_relative_error(t_model, y_model, t_ref, y_ref) -> float:
+    """Mean |y(t_ref) - y_ref| / y_ref, the model linearly interpolated at the reference
+    times; NaN when the model does not cover all of them."""
+    t_model = np.asarray(t_model, dtype=float)
+    t_ref = np.asarray(t_ref, dtype=float)
+    if len(t_model) == 0 or t_ref.max() > t_model.max() or t_ref.min() < t_model.min():
+        return float("nan")
+    y = np.interp(t_ref, t_model, np.asarray(y_model, dtype=float))
+    return float(np.mean(np.abs(y - y_ref) / np.abs(y_ref)))

@@ -1,0 +1,149 @@
+"""One small registry type for every strategy family.
+
+A strategy is a frozen dataclass registered under a name. A *spec* chooses one:
+
+* a name, ``"mls2"``;
+* a name with parameters, ``("mls2", {"weight": "wendland"})`` (as pyamg takes
+  ``smooth=('jacobi', {'omega': 4/3})``), or the same written on a command line as
+  ``"mls2:weight=wendland,variant=weighted"``;
+* an instance of a registered class, passed through unchanged.
+
+Unknown names and unknown parameters are refused with the list of valid ones.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import Any, get_type_hints
+
+from .errors import ConfigError
+
+
+class Registry:
+    """Named strategies of one family (weights, approximations, Laplacians, ...)."""
+
+    def __init__(self, family: str):
+        self.family = family
+        self._classes: dict[str, type] = {}
+
+    def register(self, name: str) -> Callable[[type], type]:
+        def decorate(cls: type) -> type:
+            if name in self._classes:
+                raise ValueError(f"{self.family} strategy {name!r} registered twice")
+            if not dataclasses.is_dataclass(cls):
+                raise TypeError(f"{cls.__name__} must be a dataclass to be registered")
+            cls.name = name
+            self._classes[name] = cls
+            return cls
+
+        return decorate
+
+    def names(self) -> list[str]:
+        return sorted(self._classes)
+
+    def get_class(self, name: str) -> type:
+        if name not in self._classes:
+            raise ConfigError(
+                f"unknown {self.family} {name!r}; accepted: {', '.join(self.names())}"
+            )
+        return self._classes[name]
+
+    def parameters(self, name: str) -> dict[str, Any]:
+        """Parameter names of a strategy with their defaults."""
+        cls = self.get_class(name)
+        return {f.name: _default_of(f) for f in dataclasses.fields(cls) if f.init}
+
+    def resolve(self, spec: Any) -> Any:
+        if isinstance(spec, tuple(self._classes.values())):
+            return spec
+        if isinstance(spec, str):
+            name, params = parse_spec_string(spec)
+        elif isinstance(spec, tuple | list) and len(spec) == 2 and isinstance(spec[1], dict):
+            name, params = spec[0], dict(spec[1])
+        elif isinstance(spec, dict) and "name" in spec:
+            params = dict(spec)
+            name = params.pop("name")
+        else:
+            raise ConfigError(
+                f"{self.family} must be a name, 'name:key=value,...' or (name, {{params}}); "
+                f"got {spec!r}"
+            )
+        cls = self.get_class(name)
+        return cls(**_coerce_params(cls, self.family, name, params))
+
+
+def spec_of(strategy: Any) -> dict[str, Any]:
+    """The serialisable spec of a strategy instance: its name and every parameter."""
+    out: dict[str, Any] = {"name": strategy.name}
+    for f in dataclasses.fields(strategy):
+        if f.init:
+            value = getattr(strategy, f.name)
+            out[f.name] = spec_of(value) if hasattr(value, "name") else value
+    return out
+
+
+def parse_spec_string(text: str) -> tuple[str, dict[str, str]]:
+    name, _, rest = text.strip().partition(":")
+    params: dict[str, str] = {}
+    if rest:
+        for item in rest.split(","):
+            key, eq, value = item.partition("=")
+            if not eq or not key.strip():
+                raise ConfigError(
+                    f"strategy parameters must be written key=value, got {item!r} in {text!r}"
+                )
+            params[key.strip()] = value.strip()
+    return name.strip(), params
+
+
+def _default_of(field: dataclasses.Field) -> Any:
+    if field.default is not dataclasses.MISSING:
+        return field.default
+    if field.default_factory is not dataclasses.MISSING:
+        return field.default_factory()
+    return None
+
+
+def _coerce_params(cls: type, family: str, name: str, params: dict[str, Any]) -> dict[str, Any]:
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    hints = get_type_hints(cls)
+    out = {}
+    for key, value in params.items():
+        if key not in fields:
+            accepted = ", ".join(fields) or "none"
+            raise ConfigError(
+                f"{family} {name!r} has no parameter {key!r}; accepted: {accepted}"
+            )
+        out[key] = coerce_value(value, hints.get(key, type(value)), f"{family} {name}.{key}")
+    return out
+
+
+def coerce_value(value: Any, target: Any, what: str) -> Any:
+    """Convert command-line text (or TOML values) to the declared type, or refuse clearly."""
+    if target is bool:
+        if isinstance(value, bool):
+            return value
+        text = str(value).strip().lower()
+        if text in {"true", "1", "yes", "on"}:
+            return True
+        if text in {"false", "0", "no", "off"}:
+            return False
+        raise ConfigError(f"{what} must be true or false, got {value!r}")
+    if target in (int, float):
+        if isinstance(value, bool):
+            raise ConfigError(f"{what} must be a number, got {value!r}")
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{what} must be a number, got {value!r}") from None
+        if number != number or number in (float("inf"), float("-inf")):
+            raise ConfigError(f"{what} must be a finite number, got {value!r}")
+        if target is int:
+            if number != int(number):
+                raise ConfigError(f"{what} must be a whole number, got {value!r}")
+            return int(number)
+        return number
+    if target is str:
+        return str(value)
+    return value

@@ -1,0 +1,11 @@
+"""Scenes: each a frozen dataclass of its own parameters, registered by name.
+
+``build(config)`` returns a :class:`~lagbench.scenes.base.Setup`: the particles and only the
+parts of the method the scene needs (gravity, walls, free surface, periodic box).
+"""
+
+from .base import SCENES, Setup
+from .dam_break import DamBreak
+from .hydrostatic import HydrostaticTank
+
+__all__ = ["SCENES", "DamBreak", "HydrostaticTank", "Setup"]

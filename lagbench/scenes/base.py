@@ -1,0 +1,31 @@
+"""What a scene hands the stepper."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..particles import ParticleSet
+from ..registry import Registry
+
+SCENES = Registry("scene")
+
+
+@dataclass
+class Setup:
+    particles: ParticleSet
+    gravity: np.ndarray
+    pressure_scale: float
+    """A hydrostatic pressure of the scene (Pa): the unit of the blow-up bound."""
+    fluid_lower: np.ndarray
+    fluid_upper: np.ndarray
+    """A fluid particle outside this box has escaped through a wall."""
+    snapshot_times: tuple[float, ...] = ()
+    box: np.ndarray | None = None
+    observe: Callable[[ParticleSet, np.ndarray], dict[str, float]] | None = None
+    """Per-step observables, from the particles and each one's fluid-neighbour count."""
+    metrics: Callable[..., dict[str, float]] | None = None
+    """Scene metrics from the time series (a pandas DataFrame) and the final particles."""
+    info: dict = field(default_factory=dict)

@@ -1,0 +1,78 @@
+"""Hydrostatic tank: the dam-break column at rest, the gate never opened.
+
+The column (L x 2L at l0 = 0.73 cm: 800 particles) stands in a tank exactly as wide as
+itself, so it should stay at rest with p = rho g (H - y). This is the test that decides
+whether a wall model is right. Metrics:
+
+``bottom_pressure``: the pressure at the floor face, from a least-squares line p(y)
+through the fluid particles of the lowest ``probe_rows`` rows, time-averaged over the last
+``average_over`` seconds; ``bottom_pressure_exact`` = rho g H; ``max_drift``: the largest
+displacement of a fluid particle from where it started, in units of l0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .base import SCENES, Setup
+from .dam_break import FIGURE2_TIMES, DamBreak
+
+
+@SCENES.register("hydrostatic")
+@dataclass(frozen=True)
+class HydrostaticTank:
+    column_width: float = 0.146
+    column_height: float = 0.292
+    wall_layers: int = 3
+    probe_rows: int = 3
+    average_over: float = 0.2
+
+    run_defaults = {"t_end": 1.0}
+
+    def build(self, config) -> Setup:
+        tank = DamBreak(
+            column_width=self.column_width,
+            column_height=self.column_height,
+            tank_width=self.column_width,
+            # Walls stand 4 l0 above the water so that no surface particle slides over them.
+            wall_height=self.column_height + 4 * config.l0,
+            wall_layers=self.wall_layers,
+        )
+        setup = tank.build(config)
+        geom = tank.geometry(config.l0)
+        l0, H = geom.l0, geom.ny_fluid * geom.l0
+        start = setup.particles.position[setup.particles.fluid].copy()
+        probe_top = geom.floor + self.probe_rows * l0
+
+        def observe(particles, fluid_neighbours):
+            fluid = particles.fluid
+            y = particles.position[fluid, 1]
+            p = particles.pressure[fluid]
+            band = y < probe_top
+            slope, intercept = np.polyfit(y[band] - geom.floor, p[band], 1)
+            drift = np.sqrt(((particles.position[fluid] - start) ** 2).sum(axis=1)).max()
+            return {"bottom_pressure": float(intercept), "max_drift_l0": float(drift / l0)}
+
+        def metrics(series, particles):
+            late = series[series["t"] >= series["t"].iloc[-1] - self.average_over]
+            exact = config.rho * config.g * H
+            fluid = particles.fluid
+            depth = geom.floor + H - particles.position[fluid, 1]
+            p_exact = config.rho * config.g * depth
+            p = particles.pressure[fluid]
+            return {
+                "bottom_pressure": float(late["bottom_pressure"].mean()),
+                "bottom_pressure_exact": exact,
+                "bottom_pressure_rel_error": float(late["bottom_pressure"].mean() / exact - 1),
+                "max_drift_l0": float(series["max_drift_l0"].max()),
+                "pressure_l2_rel_error": float(
+                    np.linalg.norm(p - p_exact) / np.linalg.norm(p_exact)
+                ),
+            }
+
+        setup.observe = observe
+        setup.metrics = metrics
+        setup.snapshot_times = tuple(t for t in FIGURE2_TIMES if t <= config.t_end)
+        return setup

@@ -1,0 +1,202 @@
+"""The six-step Lagrangian fractional-step scheme (paper Section 3, eqs. 17-21).
+
+    I    u*      = u^n + dt f
+    II   r*      = r^n + dt u*
+    III  n*      = number density at r*; source (n* - n0) / n0            (eq. 37)
+    IV   K p     = b: the pressure equation, free surface p = 0           (eqs. 19/43, 38)
+    V    u^{n+1} = u* - (dt / rho) grad p                                  (eq. 20)
+    VI   r^{n+1} = r^n + dt u^{n+1}                                        (eq. 21)
+
+One neighbour search per step, at r*; steps III-V reuse it. The time step follows the
+Courant number, dt = min(dt_max, C l0 / |u|max), and is shortened to land on snapshot
+times and t_end. Every failure is raised as a SimulationFailure with a named reason.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .approximation import Calibration
+from .errors import SimulationFailure
+from .neighbors import find_neighbors
+from .particles import FLUID, ParticleSet
+from .pressure import assemble
+from .scenes.base import Setup
+from .volumes import number_density
+
+STAGES = ("neighbours", "assembly", "solve", "rest")
+
+
+@dataclass
+class StepRecord:
+    t: float
+    dt: float
+    p_max: float
+    p_min: float
+    u_max: float
+    iterations: int
+    residual: float
+    n_unknowns: int
+    n_surface: int
+    n_fallback: int
+    observables: dict = field(default_factory=dict)
+
+
+@dataclass
+class StageTimer:
+    seconds: dict = field(default_factory=lambda: dict.fromkeys(STAGES, 0.0))
+    _last: float = 0.0
+
+    def start(self) -> None:
+        self._last = time.perf_counter()
+
+    def lap(self, stage: str) -> None:
+        now = time.perf_counter()
+        self.seconds[stage] += now - self._last
+        self._last = now
+
+
+class Stepper:
+    """Advances a Setup in time with the strategies of a RunConfig."""
+
+    def __init__(self, config, setup: Setup):
+        self.config = config
+        self.setup = setup
+        self.ps: ParticleSet = setup.particles
+        self.t = 0.0
+        self.l0 = config.l0
+        self.re = config.radius * config.l0
+        self.dim = self.ps.dim
+        self.approximation = config.strategy("approximation")
+        self.laplacian = config.strategy("laplacian")
+        self.gradient = config.strategy("gradient")
+        self.pressure_eq = config.strategy("pressure")
+        self.free_surface = config.strategy("free_surface")
+        self.walls = config.strategy("walls")
+        self.solver = config.strategy("solver")
+        self.source = config.strategy("source")
+        self.density_weight = config.strategy("density_weight")
+        self.n0 = Calibration.cached(self.dim, self.l0, self.re, self.density_weight).n0
+        self.timer = StageTimer()
+        self.fluid = self.ps.kind == FLUID
+        self.carriers = self.walls.carriers(self.ps)
+        self.fallback_total = 0
+
+    def next_dt(self, stop_at: float) -> float:
+        u = self.ps.velocity[self.fluid]
+        u_max = float(np.sqrt((u**2).sum(axis=1)).max()) if len(u) else 0.0
+        dt = self.config.dt_max
+        if u_max > 0:
+            dt = min(dt, self.config.courant * self.l0 / u_max)
+        if dt < self.config.dt_min:
+            raise SimulationFailure(
+                "timestep_collapse",
+                f"Courant step {dt:.3g} s < dt_min {self.config.dt_min:g} s at t = {self.t:.4f} s "
+                f"(|u|max = {u_max:.3g} m/s)",
+            )
+        remaining = stop_at - self.t
+        # Land on stop_at without a sliver of a step after it.
+        return remaining if remaining < 1.5 * dt else dt
+
+    def step(self, dt: float) -> StepRecord:
+        ps, fluid, timer = self.ps, self.fluid, self.timer
+        cfg = self.config
+        timer.start()
+        # I, II
+        u_star = ps.velocity.copy()
+        u_star[fluid] += dt * self.setup.gravity
+        r_star = ps.position.copy()
+        r_star[fluid] += dt * u_star[fluid]
+        pairs = find_neighbors(r_star, self.re, self.setup.box)
+        timer.lap("neighbours")
+        # III
+        n_star = number_density(pairs, self.density_weight)
+        surface = self.free_surface.detect(n_star, self.n0)
+        # IV
+        cloud = pairs.subset(self.carriers[pairs.j])
+        ops = self.approximation.operators(cloud, self.l0)
+        source = self.source.rhs(n_star, self.n0, ops, u_star, dt)
+        stencil = self.laplacian.stencil(ops, self.l0)
+        rows = self.walls.laplacian_rows(ps, surface)
+        n_fallback = int(np.count_nonzero(rows & ~ops.valid))
+        extra = self.walls.extra_rows(ps, pairs, cfg.rho, self.setup.gravity)
+        system = assemble(
+            stencil, rows, extra, source, dt, cfg.rho, self.pressure_eq.compressibility, self.l0
+        )
+        timer.lap("assembly")
+        p_unknown, info = self.solver.solve(system.matrix, system.rhs)
+        timer.lap("solve")
+        p = np.zeros(ps.n)
+        p[system.unknowns] = p_unknown
+        # V, VI
+        grad = self.gradient(cloud, p, self.l0)
+        velocity = u_star
+        velocity[fluid] -= (dt / cfg.rho) * grad[fluid]
+        ps.position[fluid] += dt * velocity[fluid]
+        ps.velocity = velocity
+        ps.pressure = p
+        self.t += dt
+        self.fallback_total += n_fallback
+        fluid_pairs = fluid[pairs.j]
+        fluid_neighbours = np.bincount(pairs.i[fluid_pairs], minlength=ps.n)
+        observables = self.setup.observe(ps, fluid_neighbours) if self.setup.observe else {}
+        record = StepRecord(
+            t=self.t, dt=dt,
+            p_max=float(p[fluid].max()), p_min=float(p[fluid].min()),
+            u_max=float(np.sqrt((velocity[fluid] ** 2).sum(axis=1)).max()),
+            iterations=info.iterations, residual=info.residual,
+            n_unknowns=len(system.unknowns), n_surface=int(np.count_nonzero(surface & fluid)),
+            n_fallback=n_fallback, observables=observables,
+        )
+        self.check(record)
+        timer.lap("rest")
+        return record
+
+    def check(self, record: StepRecord) -> None:
+        ps = self.ps
+        if not (np.isfinite(ps.pressure).all() and np.isfinite(ps.velocity).all()
+                and np.isfinite(ps.position).all()):
+            raise SimulationFailure("nan", f"non-finite pressure, velocity or position at t = {self.t:.4f} s")
+        limit = self.config.p_limit * self.setup.pressure_scale
+        worst = max(abs(record.p_max), abs(record.p_min))
+        if worst > limit:
+            raise SimulationFailure(
+                "pressure_blowup",
+                f"|p| reached {worst:.4g} Pa > {self.config.p_limit:g} x {self.setup.pressure_scale:.4g} Pa "
+                f"at t = {self.t:.4f} s",
+            )
+        x = ps.position[self.fluid]
+        out = np.any((x < self.setup.fluid_lower) | (x > self.setup.fluid_upper), axis=1)
+        if out.any():
+            k = int(np.flatnonzero(out)[0])
+            raise SimulationFailure(
+                "particle_escaped",
+                f"{int(out.sum())} fluid particle(s) crossed a wall by t = {self.t:.4f} s "
+                f"(first at x = {np.array2string(x[k], precision=4)})",
+            )
+
+
+def run_steps(
+    stepper: Stepper,
+    t_end: float,
+    on_step: Callable[[StepRecord], None] | None = None,
+    on_snapshot: Callable[[float, ParticleSet], None] | None = None,
+) -> list[StepRecord]:
+    """Advance to t_end, landing on every snapshot time. Failures propagate; the records
+    gathered so far stay in the list given to the callbacks."""
+    records: list[StepRecord] = []
+    pending = [s for s in stepper.setup.snapshot_times if s <= t_end + 1e-12]
+    stops = sorted(set(pending) | {t_end})
+    for stop in stops:
+        while stepper.t < stop - 1e-12:
+            record = stepper.step(stepper.next_dt(stop))
+            records.append(record)
+            if on_step:
+                on_step(record)
+        if on_snapshot and stop in pending:
+            on_snapshot(stop, stepper.ps)
+    return records

@@ -1,0 +1,77 @@
+"""Wall models: how solid particles enter the pressure problem (paper Section 8).
+
+The container is made of particles that keep their velocity (zero here). Two models:
+
+``mps`` (Koshizuka & Oka 1996, the paper's): the wall layer in contact with the fluid
+(kind WALL) solves the same pressure equation as the fluid; the outer DUMMY layers only
+complete the number density, carry no pressure and are left out of every operator.
+
+``extrapolated``: every solid particle carries the pressure extrapolated from its fluid
+neighbours with the hydrostatic correction (Adami, Hu & Adams 2012),
+
+    p_s = [ sum_f w_sf p_f + rho g . sum_f w_sf (x_s - x_f) ] / sum_f w_sf,
+
+a discrete dp/dn = rho g.n. Solids with no fluid neighbour get p = 0. It enters the system
+as one extra row per solid, so fluid clouds near a wall are complete on both sides.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .neighbors import NeighborList
+from .particles import DUMMY, FLUID, WALL, ParticleSet
+from .pressure import ExtraRows
+from .registry import Registry
+from .weights import WEIGHTS
+
+WALL_MODELS = Registry("walls")
+
+
+@WALL_MODELS.register("mps")
+@dataclass(frozen=True)
+class MPSWalls:
+    """Wall layer in the pressure system, dummy layers in the number density only."""
+
+    def carriers(self, ps: ParticleSet) -> np.ndarray:
+        return ps.kind != DUMMY
+
+    def laplacian_rows(self, ps: ParticleSet, surface: np.ndarray) -> np.ndarray:
+        return (ps.kind != DUMMY) & ~surface
+
+    def extra_rows(self, ps, pairs, rho, gravity) -> ExtraRows | None:
+        return None
+
+
+@WALL_MODELS.register("extrapolated")
+@dataclass(frozen=True)
+class ExtrapolatedWalls:
+    """All solid pressures extrapolated from the fluid with a hydrostatic correction."""
+
+    weight: str = "wendland"
+
+    def carriers(self, ps: ParticleSet) -> np.ndarray:
+        return np.ones(ps.n, dtype=bool)
+
+    def laplacian_rows(self, ps: ParticleSet, surface: np.ndarray) -> np.ndarray:
+        return (ps.kind == FLUID) & ~surface
+
+    def extra_rows(
+        self, ps: ParticleSet, pairs: NeighborList, rho: float, gravity: np.ndarray
+    ) -> ExtraRows:
+        solid_fluid = (ps.kind[pairs.i] != FLUID) & (ps.kind[pairs.j] == FLUID)
+        i, j = pairs.i[solid_fluid], pairs.j[solid_fluid]
+        w = WEIGHTS.resolve(self.weight)(pairs.dist[solid_fluid], pairs.radius)
+        total = np.bincount(i, weights=w, minlength=ps.n)
+        solids = np.flatnonzero(ps.kind != FLUID)
+        coef = w / np.where(total > 0, total, 1.0)[i]
+        # x_s - x_f = -r_sf, with r_sf = x_f - x_s stored in the pair list.
+        head = -(pairs.rij[solid_fluid] @ gravity) * coef
+        rhs = rho * np.bincount(i, weights=head, minlength=ps.n)
+        return ExtraRows(rows=solids, col_row=i, col=j, coef=coef, rhs=rhs[solids])
+
+
+def wall_kind_counts(ps: ParticleSet) -> dict[str, int]:
+    return {"wall": ps.count(WALL), "dummy": ps.count(DUMMY)}

@@ -1,0 +1,73 @@
+"""Weighting functions w(r; re), each zero for r >= re.
+
+Values are *unnormalised*: every operator built on them divides by a sum of weights (MPS
+number density, MLS moment matrix), so a normalisation constant would cancel.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .registry import Registry
+
+WEIGHTS = Registry("weight")
+
+
+@WEIGHTS.register("mps")
+@dataclass(frozen=True)
+class MPSWeight:
+    """Koshizuka & Oka (1996): w = re/r - 1. Singular at r = 0, so r is floored at
+    ``r_min`` x re: two particles on top of each other get a large but finite weight."""
+
+    r_min: float = 0.05
+
+    def __call__(self, r: np.ndarray, re: float) -> np.ndarray:
+        r = np.maximum(np.asarray(r, dtype=float), self.r_min * re)
+        return np.where(r < re, re / r - 1.0, 0.0)
+
+    def self_weight(self, re: float) -> float:
+        return float(self(np.array([0.0]), re)[0])
+
+
+@WEIGHTS.register("wendland")
+@dataclass(frozen=True)
+class WendlandWeight:
+    """Wendland C2: w = (1 - q)^4 (1 + 4q), q = r/re."""
+
+    def __call__(self, r: np.ndarray, re: float) -> np.ndarray:
+        q = np.minimum(np.asarray(r, dtype=float) / re, 1.0)
+        return (1.0 - q) ** 4 * (1.0 + 4.0 * q)
+
+    def self_weight(self, re: float) -> float:
+        return 1.0
+
+
+@WEIGHTS.register("quartic")
+@dataclass(frozen=True)
+class QuarticSplineWeight:
+    """Quartic spline w = 1 - 6q^2 + 8q^3 - 3q^4, q = r/re (Oñate et al. style)."""
+
+    def __call__(self, r: np.ndarray, re: float) -> np.ndarray:
+        q = np.minimum(np.asarray(r, dtype=float) / re, 1.0)
+        return 1.0 - 6.0 * q**2 + 8.0 * q**3 - 3.0 * q**4
+
+    def self_weight(self, re: float) -> float:
+        return 1.0
+
+
+@WEIGHTS.register("gaussian")
+@dataclass(frozen=True)
+class TruncatedGaussianWeight:
+    """Gaussian exp(-(q/shape)^2), shifted and truncated to vanish at q = 1."""
+
+    shape: float = 0.4
+
+    def __call__(self, r: np.ndarray, re: float) -> np.ndarray:
+        q = np.minimum(np.asarray(r, dtype=float) / re, 1.0)
+        edge = np.exp(-((1.0 / self.shape) ** 2))
+        return (np.exp(-((q / self.shape) ** 2)) - edge) / (1.0 - edge)
+
+    def self_weight(self, re: float) -> float:
+        return 1.0
