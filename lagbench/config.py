@@ -77,7 +77,8 @@ class RunConfig:
             if f.name == "scene_params":
                 continue
             out[f.name] = (
-                spec_of(self.strategy(f.name)) if f.name in STRATEGY_FAMILIES
+                spec_of(self.strategy(f.name))
+                if f.name in STRATEGY_FAMILIES
                 else getattr(self, f.name)
             )
         out["scene_params"] = dict(self.scene_params)
@@ -88,7 +89,8 @@ POSITIVE_KEYS = ("l0", "radius", "courant", "dt_max", "dt_min", "t_end", "rho", 
 
 
 def accepted_keys(scene: str) -> list[str]:
-    base = [f.name for f in dataclasses.fields(RunConfig) if f.name not in ("scene", "scene_params")]
+    skip = ("scene", "scene_params")
+    base = [f.name for f in dataclasses.fields(RunConfig) if f.name not in skip]
     return base + list(SCENES.parameters(scene))
 
 
@@ -110,9 +112,8 @@ def build_config(scene: str, overrides: dict[str, Any] | None = None) -> RunConf
         elif key in SCENES.parameters(scene):
             scene_values[key] = value
         else:
-            raise ConfigError(
-                f"unknown key {key!r} for scene {scene!r}; accepted: {', '.join(accepted_keys(scene))}"
-            )
+            accepted = ", ".join(accepted_keys(scene))
+            raise ConfigError(f"unknown key {key!r} for scene {scene!r}; accepted: {accepted}")
     config = RunConfig(scene=scene, scene_params={}, **values)
     _validate_numbers(config)
     resolved = _resolve_strategies(config, strategy_params)

@@ -29,12 +29,26 @@ class BetaNumberDensity:
     """Free surface where the number density falls below beta n0 (eq. 40, see module doc)."""
 
     beta: float = 0.95
+    min_neighbours: float = 0.0
+    """Also flag particles with fewer neighbours than this fraction of a lattice cloud.
+    0 is the paper's pure test. A close pair inflates n (the MPS weight grows like 1/r), so
+    a particle on a thin jet can pass the beta test with half a cloud; a blob of such
+    particles has no Dirichlet particle at all and its pressure is fixed by alpha alone."""
 
     def __post_init__(self) -> None:
+        from .errors import ConfigError
+
         if not 0.0 < self.beta < 1.0:
-            from .errors import ConfigError
-
             raise ConfigError(f"beta must lie strictly between 0 and 1, got {self.beta}")
+        if not 0.0 <= self.min_neighbours <= 1.0:
+            raise ConfigError(
+                f"beta min_neighbours must be a fraction in [0, 1], got {self.min_neighbours}"
+            )
 
-    def detect(self, number_density: np.ndarray, n0: float) -> np.ndarray:
-        return number_density < self.beta * n0
+    def detect(
+        self, number_density: np.ndarray, n0: float, counts: np.ndarray, lattice_count: int
+    ) -> np.ndarray:
+        surface = number_density < self.beta * n0
+        if self.min_neighbours > 0:
+            surface |= counts < self.min_neighbours * lattice_count
+        return surface

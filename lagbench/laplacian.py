@@ -18,6 +18,7 @@ import numpy as np
 
 from .approximation import Operators
 from .errors import ConfigError
+from .neighbors import NeighborList
 from .registry import Registry
 
 LAPLACIANS = Registry("laplacian")
@@ -45,10 +46,17 @@ class PointCollocation:
     """Collocation of the approximation's Laplacian; needs a base with second derivatives."""
 
     stabilisation: float = 0.0
+    kernel_below: float = 0.85
+    """Rows whose cloud holds fewer than this fraction of a lattice cloud's neighbours get
+    the MPS kernel row instead (0 turns this off). See ``kernel_rows``."""
 
     def __post_init__(self) -> None:
         if self.stabilisation < 0:
             raise ConfigError(f"collocation stabilisation must be >= 0, got {self.stabilisation}")
+        if not 0.0 <= self.kernel_below <= 1.0:
+            raise ConfigError(
+                f"collocation kernel_below must be a fraction in [0, 1], got {self.kernel_below}"
+            )
 
     def check(self, approximation) -> None:
         if approximation.order == 1:
@@ -56,6 +64,19 @@ class PointCollocation:
                 f"laplacian 'collocation' needs a base with second derivatives; "
                 f"approximation {approximation.name!r} is linear (use kernel or mls2)"
             )
+
+    def kernel_rows(
+        self, cloud: NeighborList, lattice_count: int, forced: np.ndarray | None
+    ) -> np.ndarray | None:
+        """Particles whose row is the kernel's: ``forced`` ones (the wall model's) and those
+        with a sparse cloud. A quadratic fit over a thin jet or a front a few particles deep
+        is an extrapolation: its collocation row has large positive off-diagonals, no
+        discrete maximum principle, and sets off pressure spikes of 1e5 Pa (measured on the
+        seed dam break at t ~ 0.08 s without it). The kernel row is an M-matrix row."""
+        if self.kernel_below <= 0:
+            return forced
+        sparse = cloud.counts < self.kernel_below * lattice_count
+        return sparse if forced is None else (forced | sparse)
 
     def stencil(self, ops: Operators, l0: float) -> Stencil:
         pairs = ops.pairs
@@ -66,3 +87,16 @@ class PointCollocation:
             offdiag += s * ops.value
             diag += s * (ops.value_self - 1.0)
         return Stencil(pairs.n, pairs.i, pairs.j, offdiag, diag)
+
+
+def merge_rows(base: Stencil, other: Stencil, use_other: np.ndarray) -> Stencil:
+    """Rows of ``other`` where ``use_other`` (per particle) is true, of ``base`` elsewhere."""
+    keep_base = ~use_other[base.row]
+    keep_other = use_other[other.row]
+    return Stencil(
+        base.n,
+        np.concatenate([base.row[keep_base], other.row[keep_other]]),
+        np.concatenate([base.col[keep_base], other.col[keep_other]]),
+        np.concatenate([base.offdiag[keep_base], other.offdiag[keep_other]]),
+        np.where(use_other, other.diag, base.diag),
+    )

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 
 from .errors import ConfigError
 from .laplacian import Stencil
@@ -27,7 +28,13 @@ PRESSURE_EQUATIONS = Registry("pressure")
 @PRESSURE_EQUATIONS.register("incompressible")
 @dataclass(frozen=True)
 class Incompressible:
-    """dt^2 lap p = rho (Omega* - Omega0) / Omega*  (eqs. 19, 37)."""
+    """dt^2 lap p = rho (Omega* - Omega0) / Omega*  (eqs. 19, 37).
+
+    ``clip_negative`` sets p = max(p, 0) after the solve, as Koshizuka & Oka (1996) do: a
+    liquid that cannot sustain tension. Without it the seed dam break (kernel or mls2)
+    grows interior suction of -2 to -14 kPa in its first 0.1 s and blows up by 0.14 s."""
+
+    clip_negative: bool = True
 
     @property
     def compressibility(self) -> float:
@@ -40,6 +47,7 @@ class AlphaCompressible:
     """dt^2 lap p - rho alpha p = rho (Omega* - Omega0) / Omega*  (eq. 43)."""
 
     alpha: float = 1e-6
+    clip_negative: bool = True
 
     def __post_init__(self) -> None:
         if self.alpha < 0:
@@ -113,4 +121,30 @@ def assemble(
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
         shape=(len(unknowns), len(unknowns)),
     )
-    return PressureSystem(matrix, rhs, unknowns)
+    return _without_floating_islands(PressureSystem(matrix, rhs, unknowns), alpha)
+
+
+def _without_floating_islands(system: PressureSystem, alpha: float) -> PressureSystem:
+    """Drop groups of unknowns that no Dirichlet (free-surface) particle reaches.
+
+    A blob of particles that all pass the free-surface test as interior (a splash whose
+    close pairs inflate n) forms a block of K whose rows sum to alpha: singular when
+    alpha = 0, and with alpha > 0 it sets p ~ b / alpha, a spurious spike of 1e5 Pa. Such a
+    blob is surrounded by air, so its particles are free surface: p = 0.
+    """
+    n = len(system.rhs)
+    if n == 0:
+        return system
+    row_sums = np.asarray(system.matrix.sum(axis=1)).ravel()
+    scale = np.abs(system.matrix.diagonal())
+    anchored_row = row_sums > alpha + 1e-9 * scale
+    count, label = connected_components(system.matrix, directed=False)
+    anchored = np.zeros(count, dtype=bool)
+    anchored[label[anchored_row]] = True
+    keep = anchored[label]
+    if keep.all():
+        return system
+    index = np.flatnonzero(keep)
+    return PressureSystem(
+        system.matrix[index][:, index].tocsr(), system.rhs[index], system.unknowns[index]
+    )

@@ -112,9 +112,7 @@ def _coerce_params(cls: type, family: str, name: str, params: dict[str, Any]) ->
     for key, value in params.items():
         if key not in fields:
             accepted = ", ".join(fields) or "none"
-            raise ConfigError(
-                f"{family} {name!r} has no parameter {key!r}; accepted: {accepted}"
-            )
+            raise ConfigError(f"{family} {name!r} has no parameter {key!r}; accepted: {accepted}")
         out[key] = coerce_value(value, hints.get(key, type(value)), f"{family} {name}.{key}")
     return out
 

@@ -20,8 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .approximation import Calibration
+from .approximation import Calibration, KernelMPS
 from .errors import SimulationFailure
+from .laplacian import merge_rows
 from .neighbors import find_neighbors
 from .particles import FLUID, ParticleSet
 from .pressure import assemble
@@ -43,6 +44,10 @@ class StepRecord:
     n_unknowns: int
     n_surface: int
     n_fallback: int
+    """Laplacian rows that did not get the approximation's full-order row (ill-conditioned
+    cloud, or handed to the kernel row because the cloud is sparse or one-sided)."""
+    n_removed: int = 0
+    """Particles taken out so far (over the top of a side wall)."""
     observables: dict = field(default_factory=dict)
 
 
@@ -80,11 +85,18 @@ class Stepper:
         self.solver = config.strategy("solver")
         self.source = config.strategy("source")
         self.density_weight = config.strategy("density_weight")
-        self.n0 = Calibration.cached(self.dim, self.l0, self.re, self.density_weight).n0
+        calib = Calibration.cached(self.dim, self.l0, self.re, self.density_weight)
+        self.n0, self.lattice_count = calib.n0, calib.neighbours
         self.timer = StageTimer()
+        self.n_removed = 0
+        self._masks()
+        self.row_kernel = KernelMPS()
+        self.fallback_total = 0
+
+    def _masks(self) -> None:
         self.fluid = self.ps.kind == FLUID
         self.carriers = self.walls.carriers(self.ps)
-        self.fallback_total = 0
+        self.kernel_rows = self.walls.kernel_rows(self.ps)
 
     def next_dt(self, stop_at: float) -> float:
         u = self.ps.velocity[self.fluid]
@@ -115,14 +127,19 @@ class Stepper:
         timer.lap("neighbours")
         # III
         n_star = number_density(pairs, self.density_weight)
-        surface = self.free_surface.detect(n_star, self.n0)
+        surface = self.free_surface.detect(n_star, self.n0, pairs.counts, self.lattice_count)
         # IV
         cloud = pairs.subset(self.carriers[pairs.j])
         ops = self.approximation.operators(cloud, self.l0)
         source = self.source.rhs(n_star, self.n0, ops, u_star, dt)
+        kernel_rows = self.laplacian.kernel_rows(cloud, self.lattice_count, self.kernel_rows)
         stencil = self.laplacian.stencil(ops, self.l0)
+        if kernel_rows is not None and self.approximation.name != "kernel":
+            kernel = self.laplacian.stencil(self.row_kernel.operators(cloud, self.l0), self.l0)
+            stencil = merge_rows(stencil, kernel, kernel_rows)
         rows = self.walls.laplacian_rows(ps, surface)
-        n_fallback = int(np.count_nonzero(rows & ~ops.valid))
+        poor = ~ops.valid if kernel_rows is None else (~ops.valid | kernel_rows)
+        n_fallback = int(np.count_nonzero(rows & poor & fluid))
         extra = self.walls.extra_rows(ps, pairs, cfg.rho, self.setup.gravity)
         system = assemble(
             stencil, rows, extra, source, dt, cfg.rho, self.pressure_eq.compressibility, self.l0
@@ -132,6 +149,9 @@ class Stepper:
         timer.lap("solve")
         p = np.zeros(ps.n)
         p[system.unknowns] = p_unknown
+        if self.pressure_eq.clip_negative:
+            # Koshizuka & Oka (1996): a liquid that cannot sustain tension.
+            np.maximum(p, 0.0, out=p)
         # V, VI
         grad = self.gradient(cloud, p, self.l0)
         velocity = u_star
@@ -145,12 +165,18 @@ class Stepper:
         fluid_neighbours = np.bincount(pairs.i[fluid_pairs], minlength=ps.n)
         observables = self.setup.observe(ps, fluid_neighbours) if self.setup.observe else {}
         record = StepRecord(
-            t=self.t, dt=dt,
-            p_max=float(p[fluid].max()), p_min=float(p[fluid].min()),
+            t=self.t,
+            dt=dt,
+            p_max=float(p[fluid].max()),
+            p_min=float(p[fluid].min()),
             u_max=float(np.sqrt((velocity[fluid] ** 2).sum(axis=1)).max()),
-            iterations=info.iterations, residual=info.residual,
-            n_unknowns=len(system.unknowns), n_surface=int(np.count_nonzero(surface & fluid)),
-            n_fallback=n_fallback, observables=observables,
+            iterations=info.iterations,
+            residual=info.residual,
+            n_unknowns=len(system.unknowns),
+            n_surface=int(np.count_nonzero(surface & fluid)),
+            n_fallback=n_fallback,
+            n_removed=self.n_removed,
+            observables=observables,
         )
         self.check(record)
         timer.lap("rest")
@@ -158,19 +184,29 @@ class Stepper:
 
     def check(self, record: StepRecord) -> None:
         ps = self.ps
-        if not (np.isfinite(ps.pressure).all() and np.isfinite(ps.velocity).all()
-                and np.isfinite(ps.position).all()):
-            raise SimulationFailure("nan", f"non-finite pressure, velocity or position at t = {self.t:.4f} s")
+        if not (
+            np.isfinite(ps.pressure).all()
+            and np.isfinite(ps.velocity).all()
+            and np.isfinite(ps.position).all()
+        ):
+            raise SimulationFailure(
+                "nan", f"non-finite pressure, velocity or position at t = {self.t:.4f} s"
+            )
         limit = self.config.p_limit * self.setup.pressure_scale
         worst = max(abs(record.p_max), abs(record.p_min))
         if worst > limit:
             raise SimulationFailure(
                 "pressure_blowup",
-                f"|p| reached {worst:.4g} Pa > {self.config.p_limit:g} x {self.setup.pressure_scale:.4g} Pa "
-                f"at t = {self.t:.4f} s",
+                f"|p| reached {worst:.4g} Pa > p_limit {self.config.p_limit:g} x "
+                f"{self.setup.pressure_scale:.4g} Pa at t = {self.t:.4f} s",
             )
         x = ps.position[self.fluid]
         out = np.any((x < self.setup.fluid_lower) | (x > self.setup.fluid_upper), axis=1)
+        over = out & (x[:, 1] > self.setup.overflow_height)
+        if over.any():
+            self.remove(np.flatnonzero(self.fluid)[over])
+            out = out[~over]
+            x = x[~over]
         if out.any():
             k = int(np.flatnonzero(out)[0])
             raise SimulationFailure(
@@ -178,6 +214,18 @@ class Stepper:
                 f"{int(out.sum())} fluid particle(s) crossed a wall by t = {self.t:.4f} s "
                 f"(first at x = {np.array2string(x[k], precision=4)})",
             )
+
+    def remove(self, indices: np.ndarray) -> None:
+        """Take particles out of the simulation (they left the tank over a wall)."""
+        keep = np.ones(self.ps.n, dtype=bool)
+        keep[indices] = False
+        ps = self.ps
+        self.ps = ParticleSet(
+            ps.position[keep], ps.velocity[keep], ps.kind[keep], ps.layer[keep], ps.pressure[keep]
+        )
+        self.setup.particles = self.ps
+        self.n_removed += len(indices)
+        self._masks()
 
 
 def run_steps(

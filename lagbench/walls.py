@@ -33,7 +33,27 @@ WALL_MODELS = Registry("walls")
 @WALL_MODELS.register("mps")
 @dataclass(frozen=True)
 class MPSWalls:
-    """Wall layer in the pressure system, dummy layers in the number density only."""
+    """Wall layer in the pressure system, dummy layers in the number density only.
+
+    ``wall_rows``: ``approximation`` gives wall particles the same Laplacian as the fluid;
+    ``kernel`` gives them the MPS kernel Laplacian. A wall particle sees the fluid from one
+    side only, and a quadratic fit over a half cloud is an extrapolation whose collocation
+    row is far from diagonally dominant; the kernel row is an M-matrix row whatever the
+    cloud, and it is what pushes approaching fluid back.
+    """
+
+    wall_rows: str = "kernel"
+
+    def __post_init__(self) -> None:
+        if self.wall_rows not in ("kernel", "approximation"):
+            from .errors import ConfigError
+
+            raise ConfigError(
+                f"mps walls: wall_rows must be kernel or approximation, got {self.wall_rows!r}"
+            )
+
+    def kernel_rows(self, ps: ParticleSet) -> np.ndarray | None:
+        return ps.kind == WALL if self.wall_rows == "kernel" else None
 
     def carriers(self, ps: ParticleSet) -> np.ndarray:
         return ps.kind != DUMMY
@@ -51,6 +71,9 @@ class ExtrapolatedWalls:
     """All solid pressures extrapolated from the fluid with a hydrostatic correction."""
 
     weight: str = "wendland"
+
+    def kernel_rows(self, ps: ParticleSet) -> np.ndarray | None:
+        return None
 
     def carriers(self, ps: ParticleSet) -> np.ndarray:
         return np.ones(ps.n, dtype=bool)

@@ -21,7 +21,10 @@ class Setup:
     """A hydrostatic pressure of the scene (Pa): the unit of the blow-up bound."""
     fluid_lower: np.ndarray
     fluid_upper: np.ndarray
-    """A fluid particle outside this box has escaped through a wall."""
+    """A fluid particle outside this box has escaped through a wall..."""
+    overflow_height: float = np.inf
+    """...unless it is above this height: then it went over the top of a side wall, and it
+    is taken out of the simulation and counted (the paper's tank is only 2L high)."""
     snapshot_times: tuple[float, ...] = ()
     box: np.ndarray | None = None
     observe: Callable[[ParticleSet, np.ndarray], dict[str, float]] | None = None

@@ -49,8 +49,12 @@ class DamBreak:
         if counts["tank_width"] < counts["column_width"]:
             raise ConfigError("tank_width must be at least column_width")
         return TankGeometry(
-            l0, counts["column_width"], counts["column_height"], counts["tank_width"],
-            counts["wall_height"], self.wall_layers,
+            l0,
+            counts["column_width"],
+            counts["column_height"],
+            counts["tank_width"],
+            counts["wall_height"],
+            self.wall_layers,
         )
 
     def build(self, config) -> Setup:
@@ -77,6 +81,7 @@ class DamBreak:
             pressure_scale=config.rho * config.g * H,
             fluid_lower=np.array([geom.left_face - 0.5 * l0, geom.floor - 0.5 * l0]),
             fluid_upper=np.array([geom.right_face + 0.5 * l0, np.inf]),
+            overflow_height=geom.floor + geom.wall_rows * l0,
             snapshot_times=FIGURE2_TIMES,
             observe=observe,
             metrics=metrics,

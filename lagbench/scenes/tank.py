@@ -58,7 +58,7 @@ class TankGeometry:
         # Layer = Chebyshev distance (in l0) to the tank interior, minus one: a floor particle
         # under a side-wall column belongs to that column's layer, not to its row's.
         node = np.rint(ps.position / l0).astype(int)
-        outside_x = np.maximum.reduce([np.zeros(ps.n, int), 1 - node[:, 0], node[:, 0] - self.nx_tank])
+        outside_x = np.maximum(0, np.maximum(1 - node[:, 0], node[:, 0] - self.nx_tank))
         outside_y = np.maximum(0, 1 - node[:, 1])
         solid = ps.kind != FLUID
         ps.layer[solid] = (np.maximum(outside_x, outside_y) - 1)[solid]
