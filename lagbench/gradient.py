@@ -15,6 +15,7 @@ import numpy as np
 
 from .approximation import KernelMPS, LeastSquares
 from .approximation.mls import least_squares_operators
+from .errors import ConfigError
 from .neighbors import NeighborList
 from .registry import Registry
 from .weights import WEIGHTS
@@ -27,6 +28,9 @@ GRADIENTS = Registry("gradient")
 class MPSGradient:
     weight: str = "mps"
 
+    def __post_init__(self) -> None:
+        WEIGHTS.get_class(self.weight)
+
     def __call__(self, pairs: NeighborList, p: np.ndarray, l0: float) -> np.ndarray:
         ops = KernelMPS(weight=self.weight).operators(pairs, l0)
         p_ref = np.minimum(p, pairs.min(p[pairs.j]))
@@ -38,6 +42,11 @@ class MPSGradient:
 class LeastSquaresGradient:
     order: int = 1
     weight: str = "wendland"
+
+    def __post_init__(self) -> None:
+        WEIGHTS.get_class(self.weight)
+        if self.order not in (1, 2):
+            raise ConfigError(f"mls gradient order must be 1 or 2, got {self.order}")
 
     def __call__(self, pairs: NeighborList, p: np.ndarray, l0: float) -> np.ndarray:
         ops = least_squares_operators(

@@ -90,7 +90,10 @@ class AMGSolver:
             count[0] += 1
 
         krylov = {"bicgstab": spla.bicgstab, "gmres": spla.gmres, "cg": spla.cg}[self.krylov]
-        x, _ = krylov(matrix, rhs, rtol=self.tol, maxiter=self.maxiter, M=M, callback=tick)
+        options = {"callback_type": "legacy"} if self.krylov == "gmres" else {}
+        x, _ = krylov(
+            matrix, rhs, rtol=self.tol, maxiter=self.maxiter, M=M, callback=tick, **options
+        )
         # The Krylov tolerance is on the preconditioned or recursive residual; check the true
         # one with a little slack.
         return _checked(matrix, x, rhs, count[0], 10 * self.tol, f"amg+{self.krylov}")

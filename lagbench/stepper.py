@@ -97,6 +97,8 @@ class Stepper:
         self.fluid = self.ps.kind == FLUID
         self.carriers = self.walls.carriers(self.ps)
         self.kernel_rows = self.walls.kernel_rows(self.ps)
+        # Particles that may get a Laplacian row or a gradient: only their clouds are fitted.
+        self.has_row = self.walls.laplacian_rows(self.ps, np.zeros(self.ps.n, bool)) | self.fluid
 
     def next_dt(self, stop_at: float) -> float:
         u = self.ps.velocity[self.fluid]
@@ -129,12 +131,14 @@ class Stepper:
         n_star = number_density(pairs, self.density_weight)
         surface = self.free_surface.detect(n_star, self.n0, pairs.counts, self.lattice_count)
         # IV
-        cloud = pairs.subset(self.carriers[pairs.j])
+        cloud = pairs.subset(self.carriers[pairs.j] & self.has_row[pairs.i])
         ops = self.approximation.operators(cloud, self.l0)
         source = self.source.rhs(n_star, self.n0, ops, u_star, dt)
-        kernel_rows = self.laplacian.kernel_rows(cloud, self.lattice_count, self.kernel_rows)
+        kernel_rows = None
+        if self.approximation.name != "kernel":
+            kernel_rows = self.laplacian.kernel_rows(cloud, self.lattice_count, self.kernel_rows)
         stencil = self.laplacian.stencil(ops, self.l0)
-        if kernel_rows is not None and self.approximation.name != "kernel":
+        if kernel_rows is not None:
             kernel = self.laplacian.stencil(self.row_kernel.operators(cloud, self.l0), self.l0)
             stencil = merge_rows(stencil, kernel, kernel_rows)
         rows = self.walls.laplacian_rows(ps, surface)

@@ -24,7 +24,7 @@ import numpy as np
 from .neighbors import NeighborList
 from .particles import DUMMY, FLUID, WALL, ParticleSet
 from .pressure import ExtraRows
-from .registry import Registry
+from .registry import Registry, parse_spec_string
 from .weights import WEIGHTS
 
 WALL_MODELS = Registry("walls")
@@ -71,6 +71,9 @@ class ExtrapolatedWalls:
     """All solid pressures extrapolated from the fluid with a hydrostatic correction."""
 
     weight: str = "wendland"
+
+    def __post_init__(self) -> None:
+        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
 
     def kernel_rows(self, ps: ParticleSet) -> np.ndarray | None:
         return None

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..neighbors import NeighborList
+from ..registry import parse_spec_string
 from ..weights import WEIGHTS
 from .base import APPROXIMATIONS, Calibration
 from .operators import Operators
@@ -26,6 +27,9 @@ class KernelMPS:
     """MPS kernel Laplacian and gradient; exact for constants only."""
 
     weight: str = "mps"
+
+    def __post_init__(self) -> None:
+        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
     order = 0
     min_radius = 1.1
     """Smallest radius (in l0) whose lattice cloud holds the nearest neighbours."""

@@ -26,6 +26,7 @@ from functools import cache
 import numpy as np
 
 from ..neighbors import NeighborList
+from ..registry import parse_spec_string
 from ..weights import WEIGHTS
 from .base import APPROXIMATIONS
 from .operators import Operators
@@ -42,8 +43,16 @@ def exponents(dim: int, order: int) -> tuple[tuple[int, ...], ...]:
 
 
 def monomials(xi: np.ndarray, order: int) -> np.ndarray:
-    exps = np.array(exponents(xi.shape[1], order))
-    return np.prod(xi[:, None, :] ** exps[None, :, :], axis=2)
+    """P(xi) for every row of xi, columns in the order of ``exponents``."""
+    dim = xi.shape[1]
+    columns = [np.ones(len(xi))]
+    for degree in range(1, order + 1):
+        for combo in itertools.combinations_with_replacement(range(dim), degree):
+            column = xi[:, combo[0]]
+            for axis in combo[1:]:
+                column = column * xi[:, axis]
+            columns.append(column)
+    return np.stack(columns, axis=1)
 
 
 def derivative_targets(dim: int, order: int, h: float) -> np.ndarray:
@@ -67,6 +76,9 @@ class LeastSquares:
 
     weight: str = "wendland"
     rcond: float = 1e-8
+
+    def __post_init__(self) -> None:
+        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
     order = 1
     min_radius = 1.1
 
@@ -99,8 +111,9 @@ def least_squares_operators(pairs: NeighborList, order: int, weight, rcond: floa
     lower = order - 1
     while lower >= 1 and not ops.valid.all():
         # Only the particles whose cloud failed are refitted at the lower order.
-        fallback = _fit(pairs, lower, weight, rcond)
-        _substitute(ops, fallback, ~ops.valid & fallback.valid)
+        failed = ops.order < 0
+        fallback = _fit(pairs.subset(failed[pairs.i]), lower, weight, rcond)
+        _substitute(ops, fallback, failed & fallback.valid)
         lower -= 1
     if not ops.valid.all():
         # No linear fit either: a Shepard average, and no derivatives.
@@ -151,9 +164,12 @@ def _well_conditioned(A: np.ndarray, cloud_size: np.ndarray, m: int, rcond: floa
 
 
 def _substitute(ops: Operators, other: Operators, rows: np.ndarray) -> None:
+    """Copy the operators of ``rows`` from ``other``, fitted on a subset of the same sorted
+    pairs that holds every pair of those rows."""
     pair_rows = rows[ops.pairs.i]
-    ops.value[pair_rows] = other.value[pair_rows]
+    other_rows = rows[other.pairs.i]
+    ops.value[pair_rows] = other.value[other_rows]
     ops.value_self[rows] = other.value_self[rows]
-    ops.grad[pair_rows] = other.grad[pair_rows]
-    ops.lap[pair_rows] = other.lap[pair_rows]
+    ops.grad[pair_rows] = other.grad[other_rows]
+    ops.lap[pair_rows] = other.lap[other_rows]
     ops.order[rows] = other.order[rows]
