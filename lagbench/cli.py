@@ -1,0 +1,209 @@
+"""The ``lagbench`` command line: ``lagbench run SCENE`` and ``lagbench list``.
+
+Every bad input is reported as one line, ``lagbench: error: <message>``, with exit status 2
+and no traceback. A simulation that fails numerically is not an input error: its results
+are written and the exit status is 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import inspect
+import math
+import sys
+import textwrap
+from importlib import metadata
+from pathlib import Path
+
+from .config import STRATEGY_FAMILIES, RunConfig, build_config
+from .errors import ConfigError, LagbenchError
+from .output.folder import SUMMARY, RunFolder
+from .scenes import SCENES
+from .simulation import RunResult, run
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+RUN_EPILOG = """\
+values:
+  --set l0=0.0146 --set t_end=0.3            run parameters (see 'lagbench list')
+  --set column_width=0.2                      a scene parameter
+  --set approximation=mls2:weight=wendland    a strategy, with parameters
+  --set approximation.weight=wendland         one parameter of the chosen strategy
+
+output (in --out, default runs/SCENE):
+  summary.json, timeseries.csv, particles.pvd + snapshots/*.vtp (ParaView), figure2.png,
+  martin_moyce.png (dam break). summary.json is written last; a folder holding one is a
+  finished run and is not overwritten without --force.
+
+exit status:
+  0    the run reached t_end
+  1    the simulation failed numerically (pressure blow-up, NaN, ...); results up to the
+       failure are written and summary.json says why
+  2    bad input: unknown scene, key or strategy, bad value, existing output folder
+  130  interrupted (Ctrl-C); no summary.json is written
+"""
+
+MAIN_EPILOG = """exit status: 0 ok, 1 the simulation failed (its results are written), 2 bad input,
+130 interrupted. See 'lagbench run --help'.
+"""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):
+        # One line, like every other lagbench error, instead of argparse's usage block.
+        self.exit(EXIT_USAGE, f"lagbench: error: {message} (see '{self.prog} --help')\n")
+
+
+def _version() -> str:
+    try:
+        return metadata.version("lagbench")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="lagbench",
+        description="Benchmarks of Lagrangian meshless particle methods for free-surface flow.",
+        epilog=MAIN_EPILOG,
+    )
+    parser.add_argument("--version", action="version", version=f"lagbench {_version()}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    run_parser = commands.add_parser(
+        "run", help="run one scene and write its results",
+        description="Run one scene and write its results into a folder.",
+        epilog=RUN_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    run_parser.add_argument("scene", metavar="SCENE", help="a scene name (see 'lagbench list')")
+    run_parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", dest="sets",
+        help="set a run parameter, scene parameter or strategy (repeatable; the last wins)",
+    )
+    run_parser.add_argument("--out", type=Path, metavar="DIR",
+                            help="output folder (default: runs/SCENE)")
+    run_parser.add_argument("--force", action="store_true",
+                            help="replace the results of an earlier run in DIR")
+    run_parser.add_argument("--quiet", action="store_true",
+                            help="no progress line (it is shown only on a terminal anyway)")
+    run_parser.set_defaults(handler=_run)
+
+    list_parser = commands.add_parser(
+        "list", help="list scenes, run parameters and strategies",
+        description="List the scenes, run parameters and strategies with their defaults.",
+    )
+    list_parser.set_defaults(handler=_list)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse's --help, --version and usage errors
+        return exc.code if isinstance(exc.code, int) else EXIT_USAGE
+    try:
+        return args.handler(args)
+    except LagbenchError as exc:
+        return _error(str(exc))
+    except OSError as exc:
+        return _error(f"cannot write the results: {exc}")
+    except KeyboardInterrupt:
+        print("lagbench: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _error(message: str) -> int:
+    print(f"lagbench: error: {' '.join(message.splitlines())}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def parse_sets(items: list[str]) -> dict[str, str]:
+    """``["l0=0.01", "approximation=mls2:weight=wendland"]`` -> a dict of overrides."""
+    overrides = {}
+    for item in items:
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip():
+            raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
+        overrides[key.strip()] = value.strip()
+    return overrides
+
+
+def _run(args: argparse.Namespace) -> int:
+    config = build_config(args.scene, parse_sets(args.sets))
+    out = args.out if args.out is not None else Path("runs") / args.scene
+    if RunFolder(out).is_result() and not args.force:
+        raise ConfigError(
+            f"{out} already holds a finished run ({SUMMARY}); "
+            "use --force to replace it, or choose another --out"
+        )
+    progress = not args.quiet and sys.stderr.isatty()
+    result = run(config, out, progress=progress, overwrite=args.force)
+    print(run_line(result, out))
+    return EXIT_OK if result.ok else EXIT_FAILED
+
+
+def run_line(result: RunResult, out: Path) -> str:
+    """The one line printed at the end of a run."""
+    metrics = ", ".join(
+        f"{k} = {v:.4g}" for k, v in result.metrics.items()
+        if isinstance(v, int | float) and math.isfinite(v)
+    )
+    parts = [
+        result.status,
+        f"{result.steps} steps to t = {result.t_reached:.4g} s in {result.wall_time_s:.1f} s",
+    ]
+    if metrics:
+        parts.append(metrics)
+    parts.append(f"results in {out}")
+    return "; ".join(parts)
+
+
+def field_docs(cls: type) -> dict[str, str]:
+    """The attribute docstrings of a dataclass (the string under each field), by name."""
+    try:
+        tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    except (OSError, TypeError):  # no source available (frozen or compiled install)
+        return {}
+    body = tree.body[0].body
+    docs = {}
+    for node, following in zip(body, body[1:], strict=False):
+        if (isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)
+                and isinstance(following, ast.Expr) and isinstance(following.value, ast.Constant)
+                and isinstance(following.value.value, str)):
+            docs[node.target.id] = " ".join(following.value.value.split())
+    return docs
+
+
+def _params(params: dict) -> str:
+    return " ".join(f"{k}={v}" for k, v in params.items()) or "(no parameters)"
+
+
+def _list(args: argparse.Namespace) -> int:
+    lines = ["Scenes (lagbench run SCENE; set a parameter with --set KEY=VALUE):"]
+    for name in SCENES.names():
+        lines.append(f"  {name}")
+        lines.append(f"      {_params(SCENES.parameters(name))}")
+        run_defaults = getattr(SCENES.get_class(name), "run_defaults", {})
+        if run_defaults:
+            lines.append(f"      run defaults: {_params(run_defaults)}")
+
+    lines += ["", "Run parameters (--set KEY=VALUE), with their defaults:"]
+    docs = field_docs(RunConfig)
+    fields = [f for f in dataclasses.fields(RunConfig) if f.name not in ("scene", "scene_params")]
+    width = max(len(f.name) for f in fields)
+    for f in fields:
+        note = "strategy, see below" if f.name in STRATEGY_FAMILIES else docs.get(f.name, "")
+        lines.append(f"  {f.name:<{width}}  {f.default!s:<12} {note}".rstrip())
+
+    lines += ["", "Strategies (--set FAMILY=NAME, FAMILY=NAME:KEY=VALUE,... or FAMILY.KEY=VALUE):"]
+    for family, registry in STRATEGY_FAMILIES.items():
+        lines.append(f"  {family}")
+        names = registry.names()
+        name_width = max(map(len, names))
+        for name in names:
+            lines.append(f"      {name:<{name_width}}  {_params(registry.parameters(name))}")
+    print("\n".join(lines))
+    return EXIT_OK

@@ -1,0 +1,187 @@
+"""Running one configuration: in memory (:func:`simulate`) or into a run folder (:func:`run`).
+
+A numerical failure is a result, not an error: the run stops, its status says why
+(``failed: <reason>: <detail>``), and everything computed up to that point is kept and, with
+:func:`run`, written. Only a configuration that cannot be built raises (``ConfigError``),
+and that happens before anything is written.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .config import RunConfig
+from .errors import ConfigError, SimulationFailure
+from .output import RunFolder, Snapshot, records_to_frame
+from .output.folder import OutputExistsError
+from .output.progress import ProgressLine
+from .particles import FLUID, ParticleSet
+from .scenes.base import Setup
+from .stepper import Stepper, StepRecord, run_steps
+
+NUMERICAL_ERRORS = (np.linalg.LinAlgError, FloatingPointError, ZeroDivisionError)
+"""Errors that mean the numbers went bad, not the code: the stepper should turn them into
+SimulationFailures itself, and any that slip through are recorded as ``numerical_error``."""
+
+
+@dataclass
+class RunResult:
+    """Everything a run produced, in memory."""
+
+    config: RunConfig
+    status: str
+    """``ok`` or ``failed: <reason>: <detail>``."""
+    reason: str | None
+    detail: str | None
+    timeseries: pd.DataFrame
+    particles: ParticleSet
+    """The final state (after a failure: the state that failed the checks)."""
+    snapshots: list[Snapshot]
+    metrics: dict
+    metrics_error: str | None
+    stage_seconds: dict
+    steps: int
+    t_reached: float
+    wall_time_s: float
+    """Seconds from the first step to the last, snapshots included, scene building excluded."""
+    n_fluid: int
+    n_solid: int
+    """Particle counts at t = 0."""
+    info: dict = field(default_factory=dict)
+    """The scene's Setup.info (for example the dam break's L and H)."""
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+
+def build_stepper(config: RunConfig) -> Stepper:
+    """The scene's particles and method parts, and a stepper for them.
+
+    Raises ConfigError when the scene cannot be built with these parameters.
+    """
+    return Stepper(config, config._scene.build(config))
+
+
+def simulate(
+    config: RunConfig,
+    progress: bool = False,
+    on_snapshot: Callable[[Snapshot], None] | None = None,
+    stepper: Stepper | None = None,
+) -> RunResult:
+    """Run ``config`` to its t_end, or to the step that fails.
+
+    Snapshots are taken at t = 0, at the scene's snapshot times and, when the run stops
+    elsewhere, at its end; ``on_snapshot`` sees each as it is taken. ``progress`` draws a
+    status line on stderr. ``stepper`` is one from :func:`build_stepper`, when the caller
+    wanted configuration errors before committing to the run.
+    """
+    stepper = stepper if stepper is not None else build_stepper(config)
+    records: list[StepRecord] = []
+    snapshots: list[Snapshot] = []
+
+    def keep(snapshot: Snapshot) -> None:
+        snapshots.append(snapshot)
+        if on_snapshot is not None:
+            on_snapshot(snapshot)
+
+    meter = ProgressLine(config.t_end) if progress else None
+
+    def on_step(record: StepRecord) -> None:
+        records.append(record)
+        if meter is not None:
+            meter.update(record, len(records))
+
+    start = time.perf_counter()
+    keep(Snapshot.of(stepper.t, stepper.ps, "initial"))
+    reason = detail = None
+    try:
+        run_steps(
+            stepper, config.t_end, on_step=on_step,
+            on_snapshot=lambda t, particles: keep(Snapshot.of(t, particles)),
+        )
+    except SimulationFailure as failure:
+        reason, detail = failure.reason, failure.detail
+    except NUMERICAL_ERRORS as exc:
+        reason, detail = "numerical_error", f"{type(exc).__name__}: {exc} at t = {stepper.t:.4f} s"
+    finally:
+        if meter is not None:
+            meter.close()
+    if stepper.t > snapshots[-1].t + 1e-12:
+        keep(Snapshot.of(stepper.t, stepper.ps, "final"))
+    wall_time = time.perf_counter() - start
+
+    timeseries = records_to_frame(records)
+    status = "ok" if reason is None else f"failed: {reason}: {detail}"
+    metrics, metrics_error = scene_metrics(stepper.setup, timeseries, stepper.ps, status)
+    particles = stepper.ps
+    # Counts at t = 0: the size of the problem (particles that overtop a wall are removed).
+    initial_kind = snapshots[0].kind
+    return RunResult(
+        config=config, status=status, reason=reason, detail=detail, timeseries=timeseries,
+        particles=particles, snapshots=snapshots, metrics=metrics, metrics_error=metrics_error,
+        stage_seconds=dict(stepper.timer.seconds), steps=len(records),
+        t_reached=float(stepper.t), wall_time_s=wall_time,
+        n_fluid=int(np.count_nonzero(initial_kind == FLUID)),
+        n_solid=int(np.count_nonzero(initial_kind != FLUID)),
+        info=dict(stepper.setup.info),
+    )
+
+
+def scene_metrics(
+    setup: Setup, series: pd.DataFrame, particles: ParticleSet, status: str
+) -> tuple[dict, str | None]:
+    """The scene's metrics, and why there are none when they cannot be computed.
+
+    A metric the data cannot support is NaN (written as null); a run that failed before
+    its first step has no metrics at all, and ``metrics_error`` says so.
+    """
+    if setup.metrics is None:
+        return {}, None
+    if series.empty:
+        return {}, "no step completed"
+    # Metrics of a short or failed run average empty windows and the like; the NaN they give
+    # is the answer, and the RuntimeWarnings would only be noise on the terminal.
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            return dict(setup.metrics(series, particles)), None
+        except Exception as exc:  # the run's data must still be written
+            error = f"{type(exc).__name__}: {exc}"
+    if status == "ok":
+        # A run that finished should have metrics: this is a bug in the scene's metrics.
+        warnings.warn(f"scene metrics failed: {error}", stacklevel=2)
+    return {}, error
+
+
+def run(
+    config: RunConfig, out_dir: Path, progress: bool = False, overwrite: bool = False
+) -> RunResult:
+    """:func:`simulate` and write the results into ``out_dir`` (see lagbench.output.folder).
+
+    Refuses (OutputExistsError) a folder that already holds a finished run unless
+    ``overwrite``; configuration errors are raised before the folder is touched.
+    """
+    folder = RunFolder(out_dir)
+    folder.check_writable(overwrite)
+    stepper = build_stepper(config)
+    folder.clear()
+    try:
+        result = simulate(config, progress, on_snapshot=folder.write_snapshot, stepper=stepper)
+    except ConfigError:
+        # A parameter that is only checked once stepping starts: still a bad input, so leave
+        # the folder as a bad input leaves it, with nothing of this run in it.
+        folder.remove()
+        raise
+    folder.write(result)
+    return result
+
+
+__all__ = ["OutputExistsError", "RunResult", "build_stepper", "run", "scene_metrics", "simulate"]

@@ -1,0 +1,107 @@
+"""Free-surface detection by the number-density ratio (paper eq. 40, read as n* < beta n0)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lagbench.config import build_config
+from lagbench.errors import ConfigError
+from lagbench.free_surface import FREE_SURFACE, BetaNumberDensity
+from lagbench.neighbors import find_neighbors
+from lagbench.weights import WEIGHTS
+
+from .helpers import L0, RADIUS, beta_surface, jittered_lattice
+
+SIDE = 20
+BETAS = [0.90, 0.95, 0.97]
+
+
+def detect(points, beta):
+    return beta_surface(find_neighbors(points, RADIUS * L0), WEIGHTS.resolve("mps"), beta)
+
+
+@pytest.fixture
+def block():
+    """A 20 x 20 lattice block and the lattice index (row, column) of each particle."""
+    points = jittered_lattice((SIDE, SIDE), L0)
+    return points, np.rint(points / L0).astype(int)
+
+
+def ring_distance(index):
+    """Lattice rows between a particle and the outside of the block (0: the outer row)."""
+    return np.minimum(index, SIDE - 1 - index).min(axis=1)
+
+
+@pytest.mark.parametrize("beta", BETAS)
+def test_bulk_never_flagged(block, beta):
+    points, index = block
+    surface = detect(points, beta)
+    # A particle two rows in holds its complete 2.1 l0 cloud: n = n0 exactly.
+    assert not surface[ring_distance(index) >= 2].any()
+
+
+@pytest.mark.parametrize("beta", BETAS)
+def test_every_outer_row_particle_flagged(block, beta):
+    points, index = block
+    surface = detect(points, beta)
+    outer = ring_distance(index) == 0
+    assert outer.sum() == 4 * (SIDE - 1)
+    assert surface[outer].all()
+
+
+@pytest.mark.parametrize("beta", BETAS)
+def test_exactly_the_outer_row_is_flagged(block, beta):
+    """The second row misses only the weak (0, +-2 l0) neighbours: n = 0.99 n0, kept."""
+    points, index = block
+    np.testing.assert_array_equal(detect(points, beta), ring_distance(index) == 0)
+
+
+@pytest.mark.parametrize("angle", [0.3, np.pi / 4, 2.0])
+@pytest.mark.parametrize("shift", [(0.0, 0.0), (12.3, -4.56), (-1e3, 1e3)])
+def test_invariant_under_rotation_and_translation(block, angle, shift):
+    points, _ = block
+    c, s = np.cos(angle), np.sin(angle)
+    moved = points @ np.array([[c, -s], [s, c]]).T + np.array(shift)
+    for beta in BETAS:
+        np.testing.assert_array_equal(detect(moved, beta), detect(points, beta))
+
+
+def test_three_dimensional_block():
+    points = jittered_lattice((8, 8, 8), L0)
+    index = np.rint(points / L0).astype(int)
+    depth = np.minimum(index, 7 - index).min(axis=1)
+    surface = detect(points, 0.95)
+    assert surface[depth == 0].all()
+    assert not surface[depth >= 2].any()
+
+
+@pytest.mark.parametrize("beta", [0.0, 1.0, -0.5, 1.5])
+def test_beta_outside_unit_interval_refused(beta):
+    with pytest.raises(ConfigError, match="beta"):
+        BetaNumberDensity(beta=beta)
+    with pytest.raises(ConfigError, match="between 0 and 1"):
+        FREE_SURFACE.resolve(f"beta:beta={beta}")
+    with pytest.raises(ConfigError, match="beta"):
+        build_config("dam_break", {"beta": beta})
+
+
+def test_config_beta_reaches_the_detector():
+    config = build_config("dam_break", {"beta": "0.9"})
+    assert config.strategy("free_surface").beta == 0.9
+
+
+def test_min_neighbours_flags_a_close_pair():
+    """Two particles 0.1 l0 apart: the MPS weight makes n = 20 > n0, so the pure beta test
+    keeps them; the neighbour-count criterion flags them."""
+    pair = np.array([[0.0, 0.0], [0.1 * L0, 0.0]])
+    pairs = find_neighbors(pair, RADIUS * L0)
+    weight = WEIGHTS.resolve("mps")
+    assert not beta_surface(pairs, weight).any()
+    assert beta_surface(pairs, weight, min_neighbours=0.5).all()
+
+
+@pytest.mark.parametrize("fraction", [-0.1, 1.5])
+def test_min_neighbours_outside_unit_interval_refused(fraction):
+    with pytest.raises(ConfigError, match="min_neighbours"):
+        BetaNumberDensity(min_neighbours=fraction)

@@ -1,0 +1,219 @@
+"""Pressure system: the sign of the response to compression, and the linear solvers.
+
+K p = b with K = -(dt^2 / rho) lap + alpha I and b = (n* - n0) / n0: a squeezed particle
+(n* > n0) gets b > 0 and a local pressure maximum, which pushes its neighbours away.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from lagbench.approximation import APPROXIMATIONS, Calibration
+from lagbench.errors import SimulationFailure
+from lagbench.laplacian import PointCollocation
+from lagbench.linsolve import SOLVERS, AMGSolver, AutoSolver, DirectSolver
+from lagbench.neighbors import find_neighbors
+from lagbench.pressure import assemble
+from lagbench.volumes import compression, number_density, volume
+from lagbench.weights import WEIGHTS
+
+from .helpers import L0, RADIUS, beta_surface, jittered_lattice
+
+DT, RHO = 1e-3, 1000.0
+RE = RADIUS * L0
+COLLOCATED = ["kernel", "mls2"]
+
+
+@pytest.fixture(scope="module")
+def mps_weight():
+    return WEIGHTS.resolve("mps")
+
+
+@pytest.fixture(scope="module")
+def n0(mps_weight):
+    return Calibration.of_lattice(2, L0, RE, mps_weight).n0
+
+
+def block_with_centre(side):
+    points = jittered_lattice((side, side), L0)
+    index = np.rint(points / L0).astype(int)
+    centre = int(np.flatnonzero((index == [side // 2, side // 2]).all(axis=1))[0])
+    return points, centre
+
+
+def squeeze_towards(points, centre, factor):
+    """Move every neighbour of ``centre`` towards it by ``factor`` of its distance."""
+    moved = points.copy()
+    d = points - points[centre]
+    near = np.linalg.norm(d, axis=1) < RE
+    moved[near] = points[centre] + factor * d[near]
+    return moved
+
+
+def solve_pressure(points, source_of, approximation, alpha, weight, n0):
+    """Free surface by beta = 0.95, collocation stencil, direct solve. Returns p per particle
+    and the pair list."""
+    pairs = find_neighbors(points, RE)
+    n = number_density(pairs, weight)
+    surface = beta_surface(pairs, weight, 0.95)
+    ops = APPROXIMATIONS.resolve(approximation).operators(pairs, L0)
+    stencil = PointCollocation().stencil(ops, L0)
+    system = assemble(stencil, ~surface, None, source_of(n), DT, RHO, alpha, L0)
+    solution, info = DirectSolver().solve(system.matrix, system.rhs)
+    p = np.zeros(len(points))
+    p[system.unknowns] = solution
+    assert not np.isin(np.flatnonzero(surface), system.unknowns).any()
+    return p, pairs
+
+
+def assert_local_maximum(p, pairs, centre):
+    neighbours = pairs.j[pairs.i == centre]
+    assert p[centre] > 0
+    assert p[centre] > p[neighbours].max()
+    assert np.argmax(p) == centre
+
+
+@pytest.mark.parametrize("alpha", [0.0, 1e-6], ids=["incompressible", "alpha"])
+@pytest.mark.parametrize("approximation", COLLOCATED)
+def test_positive_source_gives_local_pressure_maximum(approximation, alpha, mps_weight, n0):
+    points, centre = block_with_centre(20)
+
+    def source(n):
+        b = np.zeros(len(n))
+        b[centre] = 1e-3
+        return b
+
+    p, pairs = solve_pressure(points, source, approximation, alpha, mps_weight, n0)
+    assert_local_maximum(p, pairs, centre)
+
+
+@pytest.mark.parametrize("alpha", [0.0, 1e-6], ids=["incompressible", "alpha"])
+@pytest.mark.parametrize("approximation", COLLOCATED)
+def test_squeezed_particle_gets_local_pressure_maximum(approximation, alpha, mps_weight, n0):
+    """The whole chain: neighbours moved 10 % closer -> n* > n0 -> b > 0 -> max of p."""
+    points, centre = block_with_centre(20)
+    squeezed = squeeze_towards(points, centre, 0.9)
+    p, pairs = solve_pressure(
+        squeezed, lambda n: compression(n, n0), approximation, alpha, mps_weight, n0
+    )
+    assert_local_maximum(p, pairs, centre)
+
+
+def test_compressed_particle_has_positive_compression(mps_weight, n0):
+    points, centre = block_with_centre(12)
+    pairs = find_neighbors(squeeze_towards(points, centre, 0.9), RE)
+    n = number_density(pairs, mps_weight)
+    assert n[centre] > n0
+    assert compression(n, n0)[centre] > 0
+    assert volume(n, n0, L0, 2)[centre] < L0**2
+    # An undisturbed interior lattice particle has neither.
+    lattice_n = number_density(find_neighbors(points, RE), mps_weight)
+    assert compression(lattice_n, n0)[centre] == pytest.approx(0.0, abs=1e-14)
+    assert volume(lattice_n, n0, L0, 2)[centre] == pytest.approx(L0**2, rel=1e-14)
+
+
+def test_stretched_particle_has_negative_compression(mps_weight, n0):
+    points, centre = block_with_centre(12)
+    pairs = find_neighbors(squeeze_towards(points, centre, 1.05), RE)
+    assert compression(number_density(pairs, mps_weight), n0)[centre] < 0
+
+
+def test_assemble_rows_and_scaling(mps_weight, n0):
+    """Dirichlet particles leave the system; K = -(dt^2/rho) lap + alpha I on the rest."""
+    points, _ = block_with_centre(10)
+    pairs = find_neighbors(points, RE)
+    ops = APPROXIMATIONS.resolve("kernel").operators(pairs, L0)
+    stencil = PointCollocation().stencil(ops, L0)
+    rows = np.ones(len(points), bool)
+    rows[:7] = False
+    source = np.arange(len(points), dtype=float)
+    alpha = 2e-6
+    system = assemble(stencil, rows, None, source, DT, RHO, alpha, L0)
+    np.testing.assert_array_equal(system.unknowns, np.flatnonzero(rows))
+    np.testing.assert_array_equal(system.rhs, source[rows])
+    full = sp.csr_matrix((stencil.offdiag, (stencil.row, stencil.col)), shape=(len(points),) * 2)
+    full = full + sp.diags(stencil.diag)
+    expected = (-(DT**2) / RHO * full + alpha * sp.eye(len(points)))[rows][:, rows]
+    np.testing.assert_allclose(system.matrix.toarray(), expected.toarray(), rtol=1e-13, atol=0)
+
+
+# --- linear solvers ---------------------------------------------------------------------
+
+@pytest.fixture(scope="module", params=COLLOCATED)
+def poisson(request):
+    """A 40 x 40 pressure problem: a jittered 42 x 42 lattice, its outer ring at p = 0."""
+    points = jittered_lattice((42, 42), L0, 0.1, seed=8)
+    index = np.rint(points / L0).astype(int)
+    surface = ((index == 0) | (index == 41)).any(axis=1)
+    pairs = find_neighbors(points, RE)
+    ops = APPROXIMATIONS.resolve(request.param).operators(pairs, L0)
+    rng = np.random.default_rng(2)
+    source = 1e-3 * rng.uniform(-1.0, 1.0, len(points))
+    system = assemble(PointCollocation().stencil(ops, L0), ~surface, None, source, DT, RHO,
+                      1e-6, L0)
+    assert system.matrix.shape == (1600, 1600)
+    return request.param, system
+
+
+def amg_solvers(approximation):
+    yield AMGSolver(method="ruge_stuben", krylov="bicgstab")
+    yield AMGSolver(method="ruge_stuben", krylov="gmres")
+    yield AutoSolver(direct_below=10)  # routed to amg
+    if approximation == "kernel":
+        yield AMGSolver(method="smoothed_aggregation", krylov="cg")
+
+
+def test_kernel_system_is_symmetric(poisson):
+    name, system = poisson
+    asym = abs(system.matrix - system.matrix.T).max()
+    if name == "kernel":
+        assert asym <= 1e-14 * abs(system.matrix).max()
+    else:
+        assert asym > 0  # collocation rows of a least-squares fit are not symmetric
+
+
+def test_solvers_agree(poisson):
+    name, system = poisson
+    reference, info = DirectSolver().solve(system.matrix, system.rhs)
+    assert info.residual < 1e-12
+    for solver in amg_solvers(name):
+        x, info = solver.solve(system.matrix, system.rhs)
+        assert info.residual <= 10 * solver.tol
+        assert info.iterations >= 1
+        error = np.linalg.norm(x - reference) / np.linalg.norm(reference)
+        assert error < 1e-6, solver
+
+
+@pytest.mark.parametrize(
+    "solver",
+    [AMGSolver(maxiter=1, tol=1e-14), AMGSolver(method="smoothed_aggregation", krylov="cg",
+                                                 maxiter=1, tol=1e-14), DirectSolver(tol=1e-30)],
+    ids=["rs-maxiter1", "sa-maxiter1", "direct-impossible-tol"],
+)
+def test_unconverged_solve_raises(poisson, solver):
+    _, system = poisson
+    with pytest.raises(SimulationFailure) as failure:
+        solver.solve(system.matrix, system.rhs)
+    assert failure.value.reason == "unconverged_solve"
+    assert "residual" in failure.value.detail
+
+
+def test_singular_matrix_raises_unconverged_solve():
+    matrix = sp.csr_matrix(np.array([[1.0, 0.0], [0.0, 0.0]]))
+    with pytest.raises(SimulationFailure) as failure:
+        DirectSolver().solve(matrix, np.ones(2))
+    assert failure.value.reason == "unconverged_solve"
+
+
+def test_non_finite_solution_is_never_returned():
+    matrix = sp.identity(3, format="csr")
+    with pytest.raises(SimulationFailure, match="unconverged_solve"):
+        DirectSolver().solve(matrix, np.array([1.0, np.nan, 0.0]))
+
+
+@pytest.mark.parametrize("name", SOLVERS.names())
+def test_empty_system(name):
+    x, info = SOLVERS.resolve(name).solve(sp.csr_matrix((0, 0)), np.zeros(0))
+    assert len(x) == 0 and info.residual == 0.0
