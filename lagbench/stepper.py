@@ -113,8 +113,10 @@ class Stepper:
                 f"(|u|max = {u_max:.3g} m/s)",
             )
         remaining = stop_at - self.t
-        # Land on stop_at without a sliver of a step after it.
-        return remaining if remaining < 1.5 * dt else dt
+        # Land on stop_at without a sliver of a step before it, never above the Courant step.
+        if remaining <= dt:
+            return remaining
+        return 0.5 * remaining if remaining < 2 * dt else dt
 
     def step(self, dt: float) -> StepRecord:
         ps, fluid, timer = self.ps, self.fluid, self.timer
