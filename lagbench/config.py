@@ -57,6 +57,9 @@ class RunConfig:
     g: float = 9.81
     p_limit: float = 50.0
     """Pressure blow-up bound, in units of the scene's hydrostatic pressure scale."""
+    collision_distance: float = 0.8
+    """Pairs closer than this (in l0) collide inelastically after each step; 0 is off."""
+    collision_restitution: float = 0.2
     approximation: Any = "mls2"
     laplacian: Any = "collocation"
     gradient: Any = "mps"

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .approximation import Calibration, KernelMPS
+from .collision import collide
 from .errors import SimulationFailure
 from .laplacian import merge_rows
 from .neighbors import find_neighbors
@@ -165,6 +166,7 @@ class Stepper:
         ps.position[fluid] += dt * velocity[fluid]
         ps.velocity = velocity
         ps.pressure = p
+        collide(ps, self.l0, dt, cfg.collision_distance, cfg.collision_restitution)
         self.t += dt
         self.fallback_total += n_fallback
         fluid_pairs = fluid[pairs.j]

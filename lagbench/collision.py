@@ -1,0 +1,50 @@
+"""Particle collisions: a guard against near-coincident particle pairs (Lee et al. 2011).
+
+With the MPS weight a pair closer than a fraction of l0 inflates the number density of
+both particles (w grows like 1/r) and sets off a pressure spike of ~1e5 Pa that shoots
+them apart. After step VI, every pair closer than ``distance`` x l0 that is still
+approaching has the normal part of its relative velocity reduced as in an inelastic
+collision of equal masses with restitution ``restitution``; a solid partner is immovable.
+The positions move by the velocity change times dt. ``distance = 0`` turns it off.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .particles import FLUID, ParticleSet
+
+
+def collide(ps: ParticleSet, l0: float, dt: float, distance: float, restitution: float) -> int:
+    """Apply collisions in place; return how many pairs collided."""
+    if distance <= 0:
+        return 0
+    pairs = cKDTree(ps.position).query_pairs(distance * l0, output_type="ndarray")
+    if len(pairs) == 0:
+        return 0
+    i, j = pairs[:, 0], pairs[:, 1]
+    fluid_i, fluid_j = ps.kind[i] == FLUID, ps.kind[j] == FLUID
+    keep = fluid_i | fluid_j
+    i, j, fluid_i, fluid_j = i[keep], j[keep], fluid_i[keep], fluid_j[keep]
+    rij = ps.position[j] - ps.position[i]
+    dist = np.maximum(np.linalg.norm(rij, axis=1), 1e-12 * l0)
+    normal = rij / dist[:, None]
+    approach = np.einsum("kd,kd->k", ps.velocity[j] - ps.velocity[i], normal)
+    hit = approach < 0
+    if not hit.any():
+        return 0
+    i, j, normal, approach = i[hit], j[hit], normal[hit], approach[hit]
+    fluid_i, fluid_j = fluid_i[hit], fluid_j[hit]
+    # Equal masses share the impulse; against a wall the fluid particle takes all of it.
+    share = np.where(fluid_i & fluid_j, 0.5, 1.0) * (1.0 + restitution) * approach
+    impulse = share[:, None] * normal
+    dim = ps.dim
+    du = np.zeros_like(ps.velocity)
+    for axis in range(dim):
+        du[:, axis] += np.bincount(i[fluid_i], impulse[fluid_i, axis], minlength=ps.n)
+        du[:, axis] -= np.bincount(j[fluid_j], impulse[fluid_j, axis], minlength=ps.n)
+    fluid = ps.kind == FLUID
+    ps.velocity[fluid] += du[fluid]
+    ps.position[fluid] += dt * du[fluid]
+    return int(hit.sum())
