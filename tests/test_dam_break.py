@@ -64,3 +64,12 @@ def test_incompressible_runs_or_fails_with_a_named_reason():
     config = build_config("dam_break", {"t_end": "0.05", "pressure": "incompressible"})
     result = simulate(config)
     assert result.status == "ok" or result.reason in NAMED_FAILURES, result.status
+
+
+@pytest.mark.slow
+def test_seed_dam_break_reaches_one_second_within_martin_moyce_bounds():
+    result = simulate(build_config("dam_break"))
+    assert result.status == "ok", result.status
+    assert result.t_reached == pytest.approx(1.0)
+    assert result.metrics["front_error_mean_rel"] <= 0.10
+    assert result.metrics["height_error_mean_rel"] <= 0.10
