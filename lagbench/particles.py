@@ -12,8 +12,6 @@ WALL = 1
 DUMMY = 2
 """Outer solid layers: they complete the number density of wall and fluid particles."""
 
-KIND_NAMES = {FLUID: "fluid", WALL: "wall", DUMMY: "dummy"}
-
 
 @dataclass
 class ParticleSet:

@@ -98,6 +98,3 @@ class ExtrapolatedWalls:
         rhs = rho * np.bincount(i, weights=head, minlength=ps.n)
         return ExtraRows(rows=solids, col_row=i, col=j, coef=coef, rhs=rhs[solids])
 
-
-def wall_kind_counts(ps: ParticleSet) -> dict[str, int]:
-    return {"wall": ps.count(WALL), "dummy": ps.count(DUMMY)}
