@@ -1,4 +1,5 @@
-"""The ``lagbench`` command line: ``lagbench run SCENE`` and ``lagbench list``.
+"""The ``lagbench`` command line: ``lagbench run SCENE``, ``lagbench study [FILE]``,
+``lagbench report DIR`` and ``lagbench list``.
 
 Every bad input is reported as one line, ``lagbench: error: <message>``, with exit status 2
 and no traceback. A simulation that fails numerically is not an input error: its results
@@ -22,6 +23,9 @@ from .errors import ConfigError, LagbenchError
 from .output.folder import SUMMARY, RunFolder
 from .scenes import SCENES
 from .simulation import RunResult, run
+from .study import CONFIRM_ABOVE, default_out, load_study, make_executor, run_study
+
+DEFAULT_STUDY = "studies/seed_dam_break.toml"
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -90,12 +94,90 @@ def build_parser() -> argparse.ArgumentParser:
                             help="no progress line (it is shown only on a terminal anyway)")
     run_parser.set_defaults(handler=_run)
 
+    _add_study_parsers(commands)
+
     list_parser = commands.add_parser(
         "list", help="list scenes, run parameters and strategies",
         description="List the scenes, run parameters and strategies with their defaults.",
     )
     list_parser.set_defaults(handler=_list)
     return parser
+
+
+STUDY_EPILOG = """\
+output (in --out, default runs/NAME, NAME from the study file):
+  study.toml, study.json, cases/<name>-<hash>/ (one run folder per case), results.csv,
+  report.html, report.pdf. A case whose folder holds summary.json is finished and is not
+  run again without --force: a killed study, started again, runs only what is unfinished.
+
+exit status:
+  0    every case ran (some may have failed numerically: see results.csv)
+  1    some cases raised an error (status 'error: ...' in results.csv)
+  2    bad input: the study file (file, key and a hint are named), options, or too many
+       cases without --yes; nothing has run
+  130  interrupted; finished cases are kept
+"""
+
+
+def _add_study_parsers(commands) -> None:
+    study = commands.add_parser(
+        "study", help="run a study file's sweep in parallel, then write its report",
+        description="Run every case of a study file (default: the seed dam-break study) "
+                    "and write results.csv, report.html and report.pdf.",
+        epilog=STUDY_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    study.add_argument("file", nargs="?", type=Path, metavar="FILE",
+                       help=f"a study file (default: {DEFAULT_STUDY})")
+    study.add_argument("--out", type=Path, metavar="DIR", help="study folder")
+    study.add_argument("--workers", type=int, metavar="N",
+                       help="parallel cases (default: the number of cores)")
+    study.add_argument("--executor", choices=("local", "dask"), default="local",
+                       help="local processes (default) or a Dask cluster")
+    study.add_argument("--scheduler", metavar="ADDRESS",
+                       help="Dask scheduler (tcp://HOST:PORT); default: a LocalCluster")
+    study.add_argument("--force", action="store_true", help="rerun finished cases too")
+    study.add_argument("--yes", action="store_true",
+                       help=f"run studies of more than {CONFIRM_ABOVE} cases")
+    study.add_argument("--quiet", action="store_true", help="no progress line")
+    study.set_defaults(handler=_study)
+
+    report = commands.add_parser(
+        "report", help="(re)write a study's results.csv and reports without running anything",
+        description="Write results.csv, report.html and report.pdf of a study folder.",
+    )
+    report.add_argument("dir", type=Path, metavar="DIR", help="a study folder")
+    report.set_defaults(handler=_report)
+
+
+def _default_study() -> Path:
+    here = Path(DEFAULT_STUDY)
+    if here.exists():
+        return here
+    # A source checkout run from elsewhere: the studies/ beside the package.
+    checkout = Path(__file__).resolve().parent.parent / DEFAULT_STUDY
+    if checkout.exists():
+        return checkout
+    raise ConfigError(f"no study file given and {DEFAULT_STUDY} not found here; "
+                      "give one: lagbench study FILE")
+
+
+def _study(args: argparse.Namespace) -> int:
+    spec = load_study(args.file if args.file is not None else _default_study())
+    executor = make_executor(args.executor, args.workers, args.scheduler)
+    out = args.out if args.out is not None else default_out(spec)
+    progress = not args.quiet and sys.stderr.isatty()
+    outcome = run_study(spec, out, executor, force=args.force, confirm=args.yes,
+                        progress=progress)
+    print(outcome.line(spec.name))
+    return EXIT_OK if outcome.errors == 0 else EXIT_FAILED
+
+
+def _report(args: argparse.Namespace) -> int:
+    from .study.report import REPORT_HTML, REPORT_PDF, write_report
+
+    titles = write_report(args.dir)
+    print(f"{args.dir / REPORT_HTML} and {args.dir / REPORT_PDF}: {', '.join(titles)}")
+    return EXIT_OK
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -127,3 +127,26 @@ def read_vtp_array(element: ET.Element) -> np.ndarray:
     values = np.frombuffer(raw[8:], dtype=dtype)
     components = int(element.get("NumberOfComponents", "1"))
     return values.reshape(-1, components) if components > 1 else values
+
+
+def read_vtp(path: Path, label: str = "scheduled") -> Snapshot:
+    """A snapshot written by :func:`write_vtp` (for reports drawn after the run)."""
+    root = ET.parse(path).getroot()
+    arrays = {e.get("Name"): read_vtp_array(e) for e in root.iter("DataArray")}
+    return Snapshot(
+        t=float(arrays["TimeValue"][0]), position=arrays["Points"][:, :2].copy(),
+        velocity=arrays["velocity"][:, :2].copy(), pressure=arrays["pressure"].copy(),
+        kind=arrays["kind"].copy(), label=label,
+    )
+
+
+def read_collection(pvd: Path) -> list[Snapshot]:
+    """Every snapshot a ``.pvd`` lists, in order; the first (t = 0) labelled ``initial``.
+
+    A run writes 2D data padded to three components; this reads it back as 2D, the
+    dimension of every lagbench scene so far.
+    """
+    root = ET.parse(pvd).getroot()
+    files = [d.get("file") for d in root.iter("DataSet")]
+    return [read_vtp(Path(pvd).parent / f, "initial" if k == 0 else "scheduled")
+            for k, f in enumerate(files)]

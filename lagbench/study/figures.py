@@ -1,0 +1,244 @@
+"""The study report's figures, each drawn from the results table and the case folders.
+
+Every function returns ``[(caption, Figure), ...]``, empty when the study has no data for
+it, so the report shows only sections with something in them. A *series* is the cases of
+one sweep group that differ only in ``l0`` (and the repeat seed, averaged over): its
+``label`` is the values its sweep chose other than those.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from ..output.figures import pressure_snapshots_figure
+from ..output.folder import COLLECTION, TIMESERIES
+from ..output.snapshots import read_collection
+from ..reference import martin_moyce
+
+PAPER_PEAK_PA = 21492.0
+PAPER_PEAK_T = 0.8
+"""The seed paper's pressure peak (Section 9): 21,492 Pa near t = 0.8 s."""
+MAX_PANELS = 4
+STATUS_COLOURS = {"ok": "tab:green", "error": "black", "not_run": "0.8"}
+FAILURE_PALETTE = ("tab:red", "tab:orange", "tab:purple", "tab:brown", "tab:pink",
+                   "tab:olive", "tab:cyan", "tab:blue")
+
+
+def error_metrics(rows: pd.DataFrame, metrics: list[str]) -> list[str]:
+    """Metric columns that are errors (by name) with at least one positive finite value."""
+    out = []
+    for name in metrics:
+        if "error" not in name:
+            continue
+        values = pd.to_numeric(rows[name], errors="coerce")
+        if ((values > 0) & np.isfinite(values)).any():
+            out.append(name)
+    return out
+
+
+def fitted_order(l0: np.ndarray, error: np.ndarray) -> float:
+    """Least-squares slope of log error against log l0."""
+    good = np.isfinite(error) & (error > 0)
+    if np.unique(l0[good]).size < 2:
+        return float("nan")
+    return float(np.polyfit(np.log(l0[good]), np.log(error[good]), 1)[0])
+
+
+def _panels(n: int, title: str, width: float = 5.0) -> tuple[Figure, list]:
+    ncols = min(n, 2)
+    nrows = math.ceil(n / ncols)
+    fig = Figure(figsize=(width * ncols, 3.9 * nrows), layout="constrained")
+    axes = list(fig.subplots(nrows, ncols, squeeze=False).ravel())
+    for ax in axes[n:]:
+        ax.remove()
+    fig.suptitle(title)
+    return fig, axes[:n]
+
+
+def _in_group(table: pd.DataFrame, group: str) -> pd.DataFrame:
+    return table[table["groups"].str.split(";").apply(lambda gs: group in gs)]
+
+
+def groups_of(table: pd.DataFrame) -> list[str]:
+    seen: list[str] = []
+    for groups in table["groups"]:
+        seen.extend(g for g in groups.split(";") if g not in seen)
+    return seen
+
+
+def convergence_figures(table: pd.DataFrame, metrics: list[str]) -> list:
+    """Error against l0 per series, with the fitted order in the legend."""
+    figures = []
+    ok = table[table["reason"] == "ok"]
+    for scene in ok["scene"].unique():
+        for group in groups_of(ok[ok["scene"] == scene]):
+            rows = _in_group(ok[ok["scene"] == scene], group)
+            series = [s for _, s in rows.groupby("label", sort=False)
+                      if s["l0"].nunique() >= 3]
+            if not series:
+                continue
+            names = error_metrics(pd.concat(series), metrics)[:MAX_PANELS]
+            if not names:
+                continue
+            fig, axes = _panels(len(names), f"{scene}, sweep {group!r}: error against l0")
+            for ax, name in zip(axes, names, strict=True):
+                for s in series:
+                    mean = s.groupby("l0")[name].apply(
+                        lambda v: pd.to_numeric(v, errors="coerce").mean())
+                    order = fitted_order(mean.index.to_numpy(float), mean.to_numpy(float))
+                    ax.loglog(mean.index, mean.values, "o-",
+                              label=f"{s['label'].iloc[0]} (order {order:.2f})")
+                ax.set_xlabel("l0")
+                ax.set_ylabel(name)
+                ax.grid(alpha=0.3, which="both")
+                ax.legend(fontsize=7)
+            figures.append((f"{scene}: convergence of the {group!r} sweep; the order is the "
+                            "least-squares slope of log error against log l0.", fig))
+    return figures
+
+
+def work_precision_figures(table: pd.DataFrame, metrics: list[str]) -> list:
+    """Error against run time per series: what accuracy each choice buys per second."""
+    figures = []
+    ok = table[(table["reason"] == "ok") & np.isfinite(pd.to_numeric(
+        table["wall_time_s"], errors="coerce"))]
+    for scene in ok["scene"].unique():
+        rows = ok[ok["scene"] == scene]
+        names = error_metrics(rows, metrics)[:MAX_PANELS]
+        if not names:
+            continue
+        fig, axes = _panels(len(names), f"{scene}: error against run time")
+        for ax, name in zip(axes, names, strict=True):
+            for label, s in rows.groupby("label", sort=False):
+                s = s.sort_values("wall_time_s")
+                ax.loglog(s["wall_time_s"], pd.to_numeric(s[name], errors="coerce"),
+                          "o-" if len(s) > 1 else "o", label=label)
+            ax.set_xlabel("wall time (s)")
+            ax.set_ylabel(name)
+            ax.grid(alpha=0.3, which="both")
+            ax.legend(fontsize=6)
+        figures.append((f"{scene}: work against precision, one point per case "
+                        "(lines join the l0 of one series); lower left is better.", fig))
+    return figures
+
+
+def _series(study_dir: Path, row) -> pd.DataFrame | None:
+    try:
+        return pd.read_csv(Path(study_dir) / row["folder"] / TIMESERIES)
+    except (OSError, pd.errors.EmptyDataError):
+        return None
+
+
+def dam_break_figures(table: pd.DataFrame, study_dir: Path, g: float = 9.81) -> list:
+    """Front and height against Martin & Moyce, and the pressure history, per sweep group."""
+    figures = []
+    dam = table[(table["scene"] == "dam_break") & (table["reason"] != "not_run")
+                & (table["reason"] != "error")]
+    ref = martin_moyce()
+    for group in groups_of(dam):
+        rows = _in_group(dam, group)
+        loaded = [(row, _series(study_dir, row)) for _, row in rows.iterrows()]
+        loaded = [(row, s) for row, s in loaded if s is not None and len(s)]
+        if not loaded:
+            continue
+        fig = Figure(figsize=(11, 4.4), layout="constrained")
+        front_ax, height_ax = fig.subplots(1, 2)
+        hist = Figure(figsize=(8, 4.2), layout="constrained")
+        p_ax = hist.subplots()
+        for row, s in loaded:
+            L = float(row.get("column_width") or 0.146)
+            t = s["t"].to_numpy()
+            front = row.get("front_error_mean_rel")
+            label = row["label"] + ("" if row["reason"] == "ok" else " (failed)")
+            if front is not None and np.isfinite(front):
+                label += f", front {100 * front:.1f} %"
+            front_ax.plot(t * math.sqrt(2 * g / L), s["front_x"] / L, label=label)
+            height_ax.plot(t * math.sqrt(g / L), s["column_height"] / (2 * L), label=label)
+            p_ax.plot(t, s["p_max"], lw=0.8, label=row["label"])
+        for ax, table_ref, (x, y) in ((front_ax, ref["front"], ("T", "Z")),
+                                      (height_ax, ref["height"], ("tau", "H"))):
+            ax.plot(table_ref[x], table_ref[y], "o", mfc="none", color="black",
+                    label="Martin & Moyce (1952)")
+            ax.grid(alpha=0.3)
+        front_ax.set(xlabel=r"$T = t\sqrt{2g/L}$", ylabel=r"$Z = x/L$", title="Surge front")
+        height_ax.set(xlabel=r"$\tau = t\sqrt{g/L}$", ylabel=r"$H = h/(2L)$",
+                      title="Residual column height")
+        front_ax.legend(fontsize=6)
+        fig.suptitle(f"Dam break, sweep {group!r}, against Martin & Moyce (1952)")
+        p_ax.plot([PAPER_PEAK_T], [PAPER_PEAK_PA], "k*", ms=14,
+                  label="paper: 21,492 Pa near t = 0.8 s")
+        p_ax.axhline(PAPER_PEAK_PA, color="black", ls=":", lw=0.8)
+        p_ax.set(xlabel="t (s)", ylabel="largest fluid pressure (Pa)",
+                 title=f"Pressure history, sweep {group!r}")
+        p_ax.grid(alpha=0.3)
+        p_ax.legend(fontsize=6)
+        figures.append((f"Dam break, sweep {group!r}: front and residual height against "
+                        "Martin & Moyce (1952), n² = 2.", fig))
+        figures.append((f"Dam break, sweep {group!r}: largest fluid pressure per step, with "
+                        "the paper's peak marked.", hist))
+    return figures
+
+
+def snapshot_figures(table: pd.DataFrame, study_dir: Path) -> list:
+    """The paper's Figure 2 panels for the first dam-break case (the study's baseline) and
+    for the finished one with the smallest front error, when that is another."""
+    dam = table[(table["scene"] == "dam_break") & table["reason"].isin(["ok"])]
+    if dam.empty:
+        return []
+    chosen = [dam.iloc[0]]
+    errors = pd.to_numeric(dam.get("front_error_mean_rel"), errors="coerce")
+    if errors is not None and errors.notna().any():
+        best = dam.loc[errors.idxmin()]
+        if best["case"] != chosen[0]["case"]:
+            chosen.append(best)
+    figures = []
+    for row in chosen:
+        try:
+            snaps = read_collection(Path(study_dir) / row["folder"] / COLLECTION)
+        except (OSError, ET.ParseError):
+            continue
+        snaps = [s for s in snaps if s.label != "initial"]
+        if snaps:
+            title = f"Dam break {row['label']}: pressure"
+            figures.append((f"Particles coloured by pressure ({row['label']}), as in the "
+                            "paper's Figure 2.",
+                            pressure_snapshots_figure(snaps, float(row["l0"]), title)))
+    return figures
+
+
+def stability_figure(table: pd.DataFrame) -> list:
+    """One row of squares per sweep group, a square per case, coloured by how it ended."""
+    reasons = list(dict.fromkeys(table["reason"]))
+    failures = [r for r in reasons if r not in STATUS_COLOURS]
+    colours = dict(STATUS_COLOURS)
+    colours.update({r: FAILURE_PALETTE[k % len(FAILURE_PALETTE)]
+                    for k, r in enumerate(failures)})
+    groups = groups_of(table)
+    widest = max(len(_in_group(table, g)) for g in groups)
+    fig = Figure(figsize=(max(6.0, 0.7 * widest + 2.5), 1.1 + 1.6 * len(groups)),
+                 layout="constrained")
+    axes = fig.subplots(len(groups), 1, squeeze=False).ravel()
+    for ax, group in zip(axes, groups, strict=True):
+        rows = _in_group(table, group)
+        x = np.arange(len(rows))
+        ax.scatter(x, np.zeros_like(x), s=260, marker="s",
+                   c=[colours[r] for r in rows["reason"]])
+        for k, (_, row) in enumerate(rows.iterrows()):
+            if row["reason"] not in ("ok", "not_run", "error") and pd.notna(row["t_reached"]):
+                ax.annotate(f"{row['t_reached']:.3g} s", (k, 0), xytext=(0, -17),
+                            textcoords="offset points", ha="center", fontsize=6)
+        ax.set_xticks(x, rows["label"], rotation=30, ha="right", fontsize=6)
+        ax.set_yticks([])
+        ax.set_xlim(-0.7, max(widest, 1) - 0.3)
+        ax.set_title(f"sweep {group!r}", fontsize=9, loc="left")
+    for reason in reasons:
+        axes[0].scatter([], [], marker="s", c=colours[reason], label=reason)
+    fig.legend(loc="outside upper right", fontsize=7, ncols=min(len(reasons), 4))
+    fig.suptitle("How each case ended (failed cases: the time they reached)")
+    return [("Stability map: green ran to t_end; other colours name the failure.", fig)]

@@ -1,0 +1,136 @@
+"""Running a study: validate every case, run the unfinished ones, tabulate, report.
+
+Study folder::
+
+    study.toml          the study file as it was run
+    study.json          its cases (scene, parameters, groups, folder), for `lagbench report`
+    cases/<name>-<hash>/  one run folder per case (see lagbench.output.folder)
+    results.csv         one row per case (see lagbench.study.results)
+    report.html, report.pdf
+
+A case whose folder holds a ``summary.json`` is finished and is not run again unless
+``force``. Run folders write their summary last and atomically, so a study killed at any
+moment leaves finished cases whole and unfinished ones without a summary: the next
+invocation reruns exactly those.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import ConfigError
+from ..output.atomic import atomic_write_text
+from ..output.folder import SUMMARY
+from .cases import Case, expand
+from .progress import StudyProgress, clock
+from .results import RESULTS, write_results
+from .studyfile import StudySpec
+
+STUDY_JSON = "study.json"
+STUDY_COPY = "study.toml"
+
+
+@dataclass
+class StudyOutcome:
+    out: Path
+    total: int
+    skipped: int
+    """Cases finished by an earlier invocation."""
+    ok: int
+    failed: int
+    errors: int
+    seconds: float
+    report: bool
+    """Whether the report was (re)written."""
+
+    def line(self, name: str) -> str:
+        ran = self.total - self.skipped
+        return (f"study {name}: {self.total} cases ({ran} run now, {self.skipped} done earlier); "
+                f"{self.ok} ok, {self.failed} failed, {self.errors} errors; "
+                f"{clock(self.seconds)}; results in {self.out / RESULTS}"
+                + (f", report {self.out / 'report.html'}" if self.report else ""))
+
+
+def default_out(spec: StudySpec) -> Path:
+    return Path("runs") / spec.name
+
+
+def write_study_record(out: Path, spec: StudySpec, cases: list[Case]) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / STUDY_COPY, spec.text)
+    record = {"name": spec.name, "description": spec.description, "file": str(spec.path),
+              "cases": [case.as_record() for case in cases]}
+    atomic_write_text(out / STUDY_JSON, json.dumps(record, indent=2) + "\n")
+
+
+def read_study_record(out: Path) -> tuple[dict, list[Case]]:
+    path = Path(out) / STUDY_JSON
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except OSError:
+        raise ConfigError(f"{out} is not a study folder: no {STUDY_JSON}") from None
+    except ValueError as exc:
+        raise ConfigError(f"{path} is not valid JSON: {exc}") from None
+    return record, [Case.from_record(c) for c in record["cases"]]
+
+
+def task_of(out: Path, case: Case) -> dict:
+    return {"scene": case.scene, "overrides": case.overrides,
+            "path": str((out / case.folder).resolve()), "config_hash": case.config_hash}
+
+
+def run_study(spec: StudySpec, out: Path, executor, force: bool = False, confirm: bool = False,
+              progress: bool | None = None, report: bool = True) -> StudyOutcome:
+    """Run ``spec`` into ``out`` with ``executor``; raises StudyFileError before any case runs
+    when the file is wrong. ``progress`` None: on a terminal only."""
+    start = time.perf_counter()
+    out = Path(out)
+    cases = expand(spec, confirm=confirm)
+    write_study_record(out, spec, cases)
+    todo = [c for c in cases if force or not (out / c.folder / SUMMARY).exists()]
+    # Longest first, so that the last case to finish is a short one and no worker idles.
+    todo.sort(key=lambda c: c.cost, reverse=True)
+    meter = StudyProgress(len(cases), len(cases) - len(todo), executor.slots,
+                          enabled=progress)
+    meter.draw(force=True)
+    try:
+        for _task, record in executor.run(task_of(out, c) for c in todo):
+            meter.finished(record["status"] == "ok", record["wall_time_s"])
+    finally:
+        meter.close()
+        # Even after Ctrl-C the table says what is done: it is read from the folders.
+        table = write_results(out, cases)
+    previous = _report_stamp(out)
+    wrote = False
+    if report and (todo or previous is None or previous != _results_stamp(out)):
+        from .report import write_report
+
+        write_report(out)
+        wrote = True
+    reasons = table["reason"]
+    return StudyOutcome(
+        out=out, total=len(cases), skipped=len(cases) - len(todo),
+        ok=int((reasons == "ok").sum()), failed=int((~reasons.isin(["ok", "error",
+                                                                     "not_run"])).sum()),
+        errors=int((reasons == "error").sum()), seconds=time.perf_counter() - start,
+        report=wrote,
+    )
+
+
+def _results_stamp(out: Path) -> str:
+    return (out / RESULTS).read_text(encoding="utf-8")
+
+
+def _report_stamp(out: Path) -> str | None:
+    """The results table the current report was made from (None: no complete report)."""
+    from .report import REPORT_HTML, REPORT_PDF, REPORT_SOURCE
+
+    if not ((out / REPORT_HTML).exists() and (out / REPORT_PDF).exists()):
+        return None
+    try:
+        return (out / REPORT_SOURCE).read_text(encoding="utf-8")
+    except OSError:
+        return None
