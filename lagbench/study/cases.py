@@ -37,12 +37,15 @@ class Case:
     overrides: dict[str, Any]
     """Every key the study file set for this case, as written there."""
     swept: dict[str, Any]
-    """The keys its sweep varied (grid, zip, seed): the case's readable name and label."""
+    """The keys its first sweep varied (grid, zip, seed): the case's readable name."""
     groups: list[str]
     config_hash: str
     folder: str
     """Relative to the study folder."""
     config: RunConfig | None = field(default=None, repr=False, compare=False)
+    points: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """The swept values per group: a baseline shared by two sweeps is ``beta=0.95`` in one
+    and ``l0=0.0073`` in the other, and is drawn in each with that group's label."""
     particles: int = field(default=0, compare=False)
     """Particles at t = 0 (0 when the scene was not built): for the cost estimate."""
 
@@ -54,19 +57,21 @@ class Case:
             return 0.0
         return max(self.particles, 1) * self.config.t_end / self.config.l0
 
-    @property
-    def label(self) -> str:
-        """``approximation=kernel, beta=0.9``, or the scene for a case that varies nothing."""
-        return ", ".join(f"{k}={v}" for k, v in self.swept.items()) or "base"
+    def label(self, group: str | None = None, hide: tuple[str, ...] = ()) -> str:
+        """``approximation=kernel, beta=0.9``: what ``group`` (default: the first) varied
+        for this case, less the keys in ``hide``; ``base`` when that leaves nothing."""
+        point = self.points.get(group, self.swept) if group else self.swept
+        return ", ".join(f"{k}={v}" for k, v in point.items() if k not in hide) or "base"
 
     def as_record(self) -> dict[str, Any]:
         return {"scene": self.scene, "overrides": self.overrides, "swept": self.swept,
-                "groups": self.groups, "config_hash": self.config_hash, "folder": self.folder}
+                "groups": self.groups, "config_hash": self.config_hash, "folder": self.folder,
+                "points": self.points}
 
     @classmethod
     def from_record(cls, record: dict[str, Any]) -> Case:
-        return cls(**{k: record[k] for k in
-                      ("scene", "overrides", "swept", "groups", "config_hash", "folder")})
+        return cls(**{k: record[k] for k in ("scene", "overrides", "swept", "groups",
+                                             "config_hash", "folder", "points")})
 
 
 def config_hash(config: RunConfig) -> str:
@@ -120,11 +125,12 @@ def expand(spec: StudySpec, confirm: bool = False, check_scenes: bool = True) ->
                 if digest in cases:
                     if sweep.name not in cases[digest].groups:
                         cases[digest].groups.append(sweep.name)
+                        cases[digest].points[sweep.name] = dict(point)
                     continue
                 particles = _check_scene(spec, sweep, config, overrides) if check_scenes else 0
                 folder = f"{CASES_DIR}/{readable_name(scene, point)}-{digest}"
                 cases[digest] = Case(scene, overrides, dict(point), [sweep.name], digest,
-                                     folder, config, particles)
+                                     folder, config, {sweep.name: dict(point)}, particles)
     return list(cases.values())
 
 
@@ -132,8 +138,7 @@ def _build(spec: StudySpec, sweep: Sweep, scene: str, overrides: dict[str, Any])
     try:
         return build_config(scene, overrides)
     except ConfigError as exc:
-        key = _culprit(scene, overrides)
-        where = f"{sweep.where}, scene {scene!r}" + (f", key {key!r}" if key else "")
+        where = f"{sweep.where}, scene {scene!r}, key {_culprit(scene, overrides)!r}"
         raise spec.error(where, str(exc)) from None
 
 
@@ -145,23 +150,35 @@ def _check_scene(spec: StudySpec, sweep: Sweep, config: RunConfig, overrides) ->
         raise spec.error(f"{sweep.where}, scene {config.scene!r} ({values})", str(exc)) from None
 
 
-def _culprit(scene: str, overrides: dict[str, Any]) -> str | None:
-    """The first key whose addition makes the configuration fail: the one to name.
+def _culprit(scene: str, overrides: dict[str, Any]) -> str:
+    """The key to name for a configuration that fails: ``scenes`` when the scene itself is
+    refused; else the first key refused on its own with the same message; else the first
+    key whose addition makes the configuration fail (a combination, such as a radius too
+    small for the base).
 
     build_config's own message says what is wrong; this says where in the file it is.
     """
-    try:
-        build_config(scene, {})
-    except ConfigError:
-        return None  # the scene itself is unknown
+    def error(values: dict[str, Any]) -> str | None:
+        try:
+            build_config(scene, values)
+        except ConfigError as exc:
+            return str(exc)
+        return None
+
+    if error({}) is not None:
+        return "scenes"
+    message = error(overrides)
+    alone = {key: error({key: value}) for key, value in overrides.items()}
+    for wanted in (message, ...):
+        for key, got in alone.items():
+            if got is not None and (wanted is ... or got == wanted):
+                return key
     so_far: dict[str, Any] = {}
     for key, value in overrides.items():
         so_far[key] = value
-        try:
-            build_config(scene, so_far)
-        except ConfigError:
+        if error(so_far) is not None:
             return key
-    return None
+    return "?"
 
 
 def parameter_value(config: dict[str, Any], key: str) -> Any:

@@ -48,18 +48,21 @@ def run_case(task: dict[str, Any]) -> dict[str, Any]:
 
     path = Path(task["path"])
     start = time.perf_counter()
-    (path / ERROR_FILE).unlink(missing_ok=True)
     try:
+        (path / ERROR_FILE).unlink(missing_ok=True)
         config = build_config(task["scene"], task["overrides"])
         result = run(config, path, progress=False, overwrite=True)
         return {"status": result.status, "reason": result.reason,
                 "wall_time_s": time.perf_counter() - start}
     except Exception as exc:  # recorded for the table; the study goes on
         status = f"error: {type(exc).__name__}: {' '.join(str(exc).split())}"
-        RunFolder(path).clear()  # nothing half-written may remain beside the error
-        atomic_write_text(path / ERROR_FILE, json.dumps(
-            {"status": status, "reason": "error", "traceback": traceback.format_exc()},
-            indent=2) + "\n")
+        # The folder itself may be the problem (a file in its place, a full disk): then the
+        # record returned is all there is, and the runner puts it in the table.
+        with contextlib.suppress(OSError):
+            RunFolder(path).clear()  # nothing half-written may remain beside the error
+            atomic_write_text(path / ERROR_FILE, json.dumps(
+                {"status": status, "reason": "error", "traceback": traceback.format_exc()},
+                indent=2) + "\n")
         return {"status": status, "reason": "error",
                 "wall_time_s": time.perf_counter() - start}
 

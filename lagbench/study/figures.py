@@ -36,7 +36,7 @@ def error_metrics(rows: pd.DataFrame, metrics: list[str]) -> list[str]:
     for name in metrics:
         if "error" not in name:
             continue
-        values = pd.to_numeric(rows[name], errors="coerce")
+        values = errors_of(rows, name)
         if ((values > 0) & np.isfinite(values)).any():
             out.append(name)
     return out
@@ -61,8 +61,17 @@ def _panels(n: int, title: str, width: float = 5.0) -> tuple[Figure, list]:
     return fig, axes[:n]
 
 
-def _in_group(table: pd.DataFrame, group: str) -> pd.DataFrame:
-    return table[table["groups"].str.split(";").apply(lambda gs: group in gs)]
+def _in_group(table: pd.DataFrame, group: str, full: bool = False) -> pd.DataFrame:
+    """The group's rows, each ``label`` the one it has in this group: its series, or with
+    ``full`` everything the group varied (l0 and seed included)."""
+    rows = table[table["groups"].str.split(";").apply(lambda gs: group in gs)]
+    column = "group_points" if full else "group_labels"
+    return rows.assign(label=[labels[group] for labels in rows[column]])
+
+
+def errors_of(rows: pd.DataFrame, name: str) -> pd.Series:
+    """An error metric as positive numbers: a signed relative error is drawn by size."""
+    return pd.to_numeric(rows[name], errors="coerce").abs()
 
 
 def groups_of(table: pd.DataFrame) -> list[str]:
@@ -89,8 +98,7 @@ def convergence_figures(table: pd.DataFrame, metrics: list[str]) -> list:
             fig, axes = _panels(len(names), f"{scene}, sweep {group!r}: error against l0")
             for ax, name in zip(axes, names, strict=True):
                 for s in series:
-                    mean = s.groupby("l0")[name].apply(
-                        lambda v: pd.to_numeric(v, errors="coerce").mean())
+                    mean = s.assign(e=errors_of(s, name)).groupby("l0")["e"].mean()
                     order = fitted_order(mean.index.to_numpy(float), mean.to_numpy(float))
                     ax.loglog(mean.index, mean.values, "o-",
                               label=f"{s['label'].iloc[0]} (order {order:.2f})")
@@ -114,11 +122,13 @@ def work_precision_figures(table: pd.DataFrame, metrics: list[str]) -> list:
         if not names:
             continue
         fig, axes = _panels(len(names), f"{scene}: error against run time")
+        groups = groups_of(rows)
         for ax, name in zip(axes, names, strict=True):
-            for label, s in rows.groupby("label", sort=False):
-                s = s.sort_values("wall_time_s")
-                ax.loglog(s["wall_time_s"], pd.to_numeric(s[name], errors="coerce"),
-                          "o-" if len(s) > 1 else "o", label=label)
+            for group in groups:
+                for label, s in _in_group(rows, group).groupby("label", sort=False):
+                    s = s.sort_values("wall_time_s")
+                    ax.loglog(s["wall_time_s"], errors_of(s, name), "o-" if len(s) > 1 else "o",
+                              label=f"{group}: {label}" if len(groups) > 1 else label)
             ax.set_xlabel("wall time (s)")
             ax.set_ylabel(name)
             ax.grid(alpha=0.3, which="both")
@@ -221,11 +231,11 @@ def stability_figure(table: pd.DataFrame) -> list:
                     for k, r in enumerate(failures)})
     groups = groups_of(table)
     widest = max(len(_in_group(table, g)) for g in groups)
-    fig = Figure(figsize=(max(6.0, 0.7 * widest + 2.5), 1.1 + 1.6 * len(groups)),
+    fig = Figure(figsize=(max(7.0, 0.8 * widest + 2.5), 1.6 + 1.25 * len(groups)),
                  layout="constrained")
     axes = fig.subplots(len(groups), 1, squeeze=False).ravel()
     for ax, group in zip(axes, groups, strict=True):
-        rows = _in_group(table, group)
+        rows = _in_group(table, group, full=True)
         x = np.arange(len(rows))
         ax.scatter(x, np.zeros_like(x), s=260, marker="s",
                    c=[colours[r] for r in rows["reason"]])
@@ -239,6 +249,6 @@ def stability_figure(table: pd.DataFrame) -> list:
         ax.set_title(f"sweep {group!r}", fontsize=9, loc="left")
     for reason in reasons:
         axes[0].scatter([], [], marker="s", c=colours[reason], label=reason)
-    fig.legend(loc="outside upper right", fontsize=7, ncols=min(len(reasons), 4))
+    fig.legend(loc="outside lower center", fontsize=7, ncols=min(len(reasons), 4))
     fig.suptitle("How each case ended (failed cases: the time they reached)")
     return [("Stability map: green ran to t_end; other colours name the failure.", fig)]

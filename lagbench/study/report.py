@@ -19,6 +19,7 @@ from pathlib import Path
 import pandas as pd
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
+from matplotlib.image import imread
 
 from ..output.atomic import atomic_open, atomic_write_text
 from ..output.folder import SUMMARY
@@ -48,22 +49,27 @@ class Section:
     preformatted: str | None = None
 
 
+SERIES_HIDDEN = ("l0", "seed")
+"""Keys that do not name a series: a series is drawn across l0 and averaged over seeds."""
+
+
 def labelled(table: pd.DataFrame, cases) -> pd.DataFrame:
-    """The table with a ``label`` column: each case's swept values other than l0 and the
-    repeat seed (the series a case belongs to)."""
+    """The table with ``label`` (each case's series in its first group), ``group_labels``
+    (its series label in every group it belongs to) and ``group_points`` (everything each
+    group varied for it, l0 and seed included: the case's name within that group)."""
     by_folder = {c.folder: c for c in cases}
-    labels = []
-    for folder in table["folder"]:
-        swept = by_folder[folder].swept
-        parts = [f"{k}={v}" for k, v in swept.items() if k not in ("l0", "seed")]
-        labels.append(", ".join(parts) or "base")
-    return table.assign(label=labels)
+    found = [by_folder[f] for f in table["folder"]]
+    return table.assign(
+        label=[c.label(hide=SERIES_HIDDEN) for c in found],
+        group_labels=[{g: c.label(g, SERIES_HIDDEN) for g in c.groups} for c in found],
+        group_points=[{g: c.label(g) for g in c.groups} for c in found],
+    )
 
 
 def build_sections(study_dir: Path) -> tuple[dict, list[Section]]:
     record, cases = read_study_record(study_dir)
     table = labelled(write_results(study_dir, cases), cases)
-    metrics = metric_columns(table.drop(columns="label"))
+    metrics = metric_columns(table.drop(columns=["label", "group_labels", "group_points"]))
     sections = []
     figures = convergence_figures(table, metrics)
     if figures:
@@ -119,7 +125,8 @@ def png_bytes(fig: Figure) -> bytes:
     return buffer.getvalue()
 
 
-def render_html(record: dict, sections: list[Section]) -> str:
+def render_html(record: dict, sections: list[Section], images: dict[int, bytes]) -> str:
+    """The HTML page; ``images`` holds each figure's PNG by ``id(figure)``."""
     parts = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
         f"<title>lagbench study {html.escape(record['name'])}</title>",
@@ -134,7 +141,7 @@ def render_html(record: dict, sections: list[Section]) -> str:
     for section in sections:
         parts += [f"<h2>{html.escape(section.title)}</h2>", f"<p>{html.escape(section.text)}</p>"]
         for caption, fig in section.figures:
-            data = base64.b64encode(png_bytes(fig)).decode("ascii")
+            data = base64.b64encode(images[id(fig)]).decode("ascii")
             parts.append(f'<figure><img alt="{html.escape(caption)}" '
                          f'src="data:image/png;base64,{data}">'
                          f"<figcaption>{html.escape(caption)}</figcaption></figure>")
@@ -159,7 +166,19 @@ def _text_page(title: str, body: str) -> Figure:
     return fig
 
 
-def write_pdf(path: Path, record: dict, sections: list[Section]) -> None:
+def _image_page(png: bytes) -> Figure:
+    """A page holding a figure's PNG. Drawing the figure again as vectors would cost more
+    than the rest of the report (thousands of particles per snapshot panel), and the
+    raster is the one the HTML shows."""
+    pixels = imread(io.BytesIO(png), format="png")
+    height, width = pixels.shape[:2]
+    page = Figure(figsize=(width / DPI, height / DPI), dpi=DPI)
+    page.figimage(pixels, resize=False)
+    return page
+
+
+def write_pdf(path: Path, record: dict, sections: list[Section],
+              images: dict[int, bytes]) -> None:
     with atomic_open(path, "wb") as fh, PdfPages(fh) as pdf:
         for section in sections:
             body = section.text
@@ -169,14 +188,15 @@ def write_pdf(path: Path, record: dict, sections: list[Section]) -> None:
                 body += "\n\n" + section.preformatted
             pdf.savefig(_text_page(f"{record['name']}: {section.title}", body))
             for _caption, fig in section.figures:
-                pdf.savefig(fig)
+                pdf.savefig(_image_page(images[id(fig)]), dpi=DPI)
 
 
 def write_report(study_dir: Path) -> list[str]:
     """Write report.html and report.pdf; returns the titles of the sections shown."""
     study_dir = Path(study_dir)
     record, sections = build_sections(study_dir)
-    atomic_write_text(study_dir / REPORT_HTML, render_html(record, sections))
-    write_pdf(study_dir / REPORT_PDF, record, sections)
+    images = {id(fig): png_bytes(fig) for s in sections for _, fig in s.figures}
+    atomic_write_text(study_dir / REPORT_HTML, render_html(record, sections, images))
+    write_pdf(study_dir / REPORT_PDF, record, sections, images)
     atomic_write_text(study_dir / REPORT_SOURCE, (study_dir / RESULTS).read_text())
     return [s.title for s in sections]

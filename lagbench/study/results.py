@@ -48,7 +48,10 @@ def read_json(path: Path) -> dict[str, Any] | None:
         return None
 
 
-def case_row(study_dir: Path, case: Case, keys: list[str]) -> dict[str, Any]:
+def case_row(study_dir: Path, case: Case, keys: list[str],
+             record: dict[str, Any] | None = None) -> dict[str, Any]:
+    """``record``: what the executor returned for the case in this invocation, used when the
+    folder holds nothing (a case that could not write to its folder)."""
     folder = Path(study_dir) / case.folder
     row: dict[str, Any] = {"case": folder.name, "groups": ";".join(case.groups),
                            "scene": case.scene}
@@ -75,18 +78,22 @@ def case_row(study_dir: Path, case: Case, keys: list[str]) -> dict[str, Any]:
             **(summary.get("metrics") or {}),
         }
     else:
-        error = read_json(folder / ERROR_FILE)
+        error = read_json(folder / ERROR_FILE) or record
         if error is not None:
-            row |= {"status": error["status"], "reason": "error"}
+            row |= {"status": error["status"], "reason": "error",
+                    "wall_time_s": error.get("wall_time_s")}
         else:
             row |= {"status": NOT_RUN, "reason": "not_run"}
     row["folder"] = case.folder
     return row
 
 
-def results_table(study_dir: Path, cases: list[Case]) -> pd.DataFrame:
+def results_table(study_dir: Path, cases: list[Case],
+                  records: dict[str, dict] | None = None) -> pd.DataFrame:
+    """``records``: executor records of this invocation's errors, by case folder."""
     keys = parameter_keys(cases)
-    rows = [case_row(study_dir, case, keys) for case in cases]
+    records = records or {}
+    rows = [case_row(study_dir, case, keys, records.get(case.folder)) for case in cases]
     fixed = ["case", "groups", "scene", *keys, "status", "reason", "wall_time_s",
              *(f"{s}_s" for s in STAGES), "steps", "t_reached", "n_fluid", "n_solid",
              "particles"]
@@ -96,8 +103,26 @@ def results_table(study_dir: Path, cases: list[Case]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=[*fixed, *metrics, "folder"])
 
 
-def write_results(study_dir: Path, cases: list[Case]) -> pd.DataFrame:
-    table = results_table(study_dir, cases)
+def earlier_errors(study_dir: Path) -> dict[str, dict]:
+    """The errors the last results.csv recorded, by folder: the only record of a case that
+    could not write into its own folder, kept until the case runs again."""
+    try:
+        table = pd.read_csv(Path(study_dir) / RESULTS)
+    except (OSError, pd.errors.EmptyDataError):
+        return {}
+    if not {"reason", "folder", "status"} <= set(table.columns):
+        return {}
+    errors = table[table["reason"] == "error"]
+    return {row.folder: {"status": row.status, "wall_time_s": row.get("wall_time_s")}
+            for _, row in errors.iterrows()}
+
+
+def write_results(study_dir: Path, cases: list[Case],
+                  records: dict[str, dict] | None = None) -> pd.DataFrame:
+    """Write results.csv; ``records`` as for :func:`results_table`, default: the errors the
+    previous table held (a report must not forget them)."""
+    table = results_table(study_dir, cases,
+                          earlier_errors(study_dir) if records is None else records)
     with atomic_open(Path(study_dir) / RESULTS, "w") as fh:
         table.to_csv(fh, index=False)
     return table

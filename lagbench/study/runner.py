@@ -26,7 +26,7 @@ from ..output.atomic import atomic_write_text
 from ..output.folder import SUMMARY
 from .cases import Case, expand
 from .progress import StudyProgress, clock
-from .results import RESULTS, write_results
+from .results import RESULTS, earlier_errors, write_results
 from .studyfile import StudySpec
 
 STUDY_JSON = "study.json"
@@ -78,8 +78,8 @@ def read_study_record(out: Path) -> tuple[dict, list[Case]]:
 
 
 def task_of(out: Path, case: Case) -> dict:
-    return {"scene": case.scene, "overrides": case.overrides,
-            "path": str((out / case.folder).resolve()), "config_hash": case.config_hash}
+    return {"scene": case.scene, "overrides": case.overrides, "folder": case.folder,
+            "path": str((out / case.folder).resolve())}
 
 
 def run_study(spec: StudySpec, out: Path, executor, force: bool = False, confirm: bool = False,
@@ -96,13 +96,18 @@ def run_study(spec: StudySpec, out: Path, executor, force: bool = False, confirm
     meter = StudyProgress(len(cases), len(cases) - len(todo), executor.slots,
                           enabled=progress)
     meter.draw(force=True)
+    # Errors of cases not run now stay as the last table had them; the rest are new.
+    rerun = {c.folder for c in todo}
+    errors = {k: v for k, v in earlier_errors(out).items() if k not in rerun}
     try:
-        for _task, record in executor.run(task_of(out, c) for c in todo):
+        for task, record in executor.run(task_of(out, c) for c in todo):
             meter.finished(record["status"] == "ok", record["wall_time_s"])
+            if record["reason"] == "error":
+                errors[task["folder"]] = record
     finally:
         meter.close()
         # Even after Ctrl-C the table says what is done: it is read from the folders.
-        table = write_results(out, cases)
+        table = write_results(out, cases, errors)
     previous = _report_stamp(out)
     wrote = False
     if report and (todo or previous is None or previous != _results_stamp(out)):

@@ -1,0 +1,247 @@
+"""Running studies: parallel cases, failures recorded, reruns that do nothing, a real kill and
+restart, the Dask path, and reports whose figures and pages are really there."""
+
+from __future__ import annotations
+
+import base64
+import io
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from matplotlib.image import imread
+
+from lagbench.cli import main
+from lagbench.study import DaskExecutor, LocalExecutor, expand, load_study, run_study
+from lagbench.study.progress import StudyProgress
+
+# Coarse (10 x 20 fluid particles), kernel base: a case is a fraction of a second.
+TINY = """
+[study]
+name = "tiny"
+scenes = ["hydrostatic"]
+[base]
+l0 = 0.0146
+t_end = 0.02
+approximation = "kernel"
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "study.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def summaries(out: Path) -> dict[Path, int]:
+    return {p: p.stat().st_mtime_ns for p in out.glob("cases/*/summary.json")}
+
+
+@pytest.fixture(scope="module")
+def mixed_study(tmp_path_factory):
+    """Runs once: l0 convergence on the tank, a dam break that blows up at once (p_limit far
+    below hydrostatic) beside one that runs, and a case that raises inside the run."""
+    tmp = tmp_path_factory.mktemp("mixed")
+    path = write(tmp, TINY + """
+[[sweep]]
+name = "l0"
+zip = { l0 = [0.0292, 0.0146, 0.0073] }
+[[sweep]]
+name = "blow-up"
+scenes = ["dam_break"]
+grid = { p_limit = [1e-3, 50.0] }
+[[sweep]]
+name = "broken"
+set = { beta = 0.9 }
+""")
+    out = tmp / "out"
+    # A file where the case's folder should be: the case cannot run, the others must.
+    broken = [c for c in expand(load_study(path)) if c.groups == ["broken"]][0]
+    (out / broken.folder).parent.mkdir(parents=True)
+    (out / broken.folder).write_text("in the way")
+    code = main(["study", str(path), "--out", str(out), "--workers", "2"])
+    return path, out, code
+
+
+def test_a_study_runs_every_case_and_tabulates_it(mixed_study):
+    _, out, code = mixed_study
+    assert code == 1  # one case raised: reported, and the study still finished
+    table = pd.read_csv(out / "results.csv")
+    assert len(table) == 6
+    by_reason = table.groupby("reason")["case"].count().to_dict()
+    assert by_reason == {"ok": 4, "pressure_blowup": 1, "error": 1}
+    broken = table[table.reason == "error"].iloc[0]
+    assert broken.status.startswith("error: OutputExistsError: ")
+    assert "is not a folder" in broken.status
+    for column in ("status", "reason", "wall_time_s", "neighbours_s", "assembly_s", "solve_s",
+                   "rest_s", "steps", "particles", "l0", "p_limit", "bottom_pressure_rel_error",
+                   "front_error_mean_rel"):
+        assert column in table.columns
+    ok = table[table.reason == "ok"]
+    assert (ok.wall_time_s > 0).all() and (ok.steps > 0).all()
+    assert set(ok.l0) == {0.0292, 0.0146, 0.0073}
+
+
+def test_a_rerun_does_no_work_and_force_reruns(mixed_study, tmp_path, capsys):
+    path, out, _ = mixed_study
+    before = summaries(out)
+    report = (out / "report.html").stat().st_mtime_ns
+    start = time.perf_counter()
+    code = main(["study", str(path), "--out", str(out)])
+    assert time.perf_counter() - start < 10
+    line = capsys.readouterr().out
+    # Only the case that raised is retried (it is not finished); nothing finished reruns.
+    assert "(1 run now, 5 done earlier)" in line and code == 1
+    assert summaries(out) == before
+    assert (out / "report.html").stat().st_mtime_ns > report  # the retried case may differ
+
+    small = write(tmp_path, TINY + "[[sweep]]\ngrid = { beta = [0.9, 0.95] }\n")
+    assert main(["study", str(small), "--out", str(tmp_path / "s")]) == 0
+    first = summaries(tmp_path / "s")
+    html = (tmp_path / "s" / "report.html").stat().st_mtime_ns
+    assert main(["study", str(small), "--out", str(tmp_path / "s")]) == 0
+    assert summaries(tmp_path / "s") == first
+    assert (tmp_path / "s" / "report.html").stat().st_mtime_ns == html  # not even redrawn
+    assert main(["study", str(small), "--out", str(tmp_path / "s"), "--force"]) == 0
+    again = summaries(tmp_path / "s")
+    assert again.keys() == first.keys() and all(again[p] > first[p] for p in first)
+
+
+def _pdf_pages(path: Path) -> int:
+    # matplotlib writes its page objects uncompressed; "/Type /Pages" is the page tree.
+    return len(re.findall(rb"/Type\s*/Page\b(?!s)", path.read_bytes()))
+
+
+def test_the_report_embeds_valid_figures_and_has_pages_per_section(mixed_study):
+    _, out, _ = mixed_study
+    text = (out / "report.html").read_text()
+    sections = re.findall(r"<h2>(.*?)</h2>", text)
+    assert sections == ["Cases", "Convergence", "Error against run time", "Dam break",
+                        "Stability map", "Study, software and machine"]
+    images = re.findall(r'<img [^>]*src="([^"]*)"', text)
+    assert len(images) >= 6
+    for src in images:
+        assert src.startswith("data:image/png;base64,")  # embedded, nothing to fetch
+        data = base64.b64decode(src.split(",", 1)[1], validate=True)
+        assert data.startswith(b"\x89PNG\r\n\x1a\n")
+        pixels = imread(io.BytesIO(data), format="png")
+        assert pixels.shape[0] > 100 and pixels.shape[1] > 100
+        assert pixels.std() > 0  # not a blank canvas
+    assert "order" in text and "pressure_blowup" in text and "21,492 Pa" in text
+    # A text page per section, and a page per figure.
+    assert _pdf_pages(out / "report.pdf") == len(sections) + len(images)
+
+
+def test_report_regenerates_without_running_and_shows_only_sections_with_data(
+        tmp_path, capsys):
+    path = write(tmp_path, TINY + "[[sweep]]\ngrid = { beta = [0.9, 0.95] }\n")
+    out = tmp_path / "out"
+    assert main(["study", str(path), "--out", str(out), "--workers", "1"]) == 0
+    before = summaries(out)
+    for name in ("report.html", "report.pdf", "results.csv"):
+        (out / name).unlink()
+    assert main(["report", str(out)]) == 0
+    assert summaries(out) == before
+    text = (out / "report.html").read_text()
+    # One spacing and no dam break: no convergence and no dam-break section.
+    assert re.findall(r"<h2>(.*?)</h2>", text) == [
+        "Cases", "Error against run time", "Stability map", "Study, software and machine"]
+    assert len(pd.read_csv(out / "results.csv")) == 2
+    capsys.readouterr()
+    assert main(["report", str(tmp_path)]) == 2  # not a study folder
+    assert "no study.json" in capsys.readouterr().err
+
+
+def test_a_killed_study_restarts_losing_and_repeating_nothing(tmp_path):
+    # Cases of ~0.5-1 s each, one worker, so the kill lands between finished cases and
+    # during a running one.
+    path = write(tmp_path, TINY.replace("t_end = 0.02", "t_end = 0.25")
+                 + "[[sweep]]\ngrid = { beta = [0.90, 0.92, 0.94, 0.96, 0.98], "
+                   "courant = [0.2, 0.3] }\n")
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "lagbench", "study", str(path), "--out", str(out),
+               "--workers", "1"]
+    study = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while len(summaries(out)) < 3 and time.monotonic() < deadline and study.poll() is None:
+        time.sleep(0.05)
+    assert study.poll() is None, "the study ended before it could be killed"
+    study.send_signal(signal.SIGKILL)
+    study.wait()
+    time.sleep(1.0)  # the orphaned worker notices within 0.2 s and ends
+    finished = summaries(out)
+    assert 3 <= len(finished) < 10
+    assert not (out / "results.csv").exists()  # killed, not interrupted: no table
+    done = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert f"({10 - len(finished)} run now, {len(finished)} done earlier)" in done.stdout
+    after = summaries(out)
+    assert len(after) == 10
+    assert {p: after[p] for p in finished} == finished  # no finished case was touched
+    table = pd.read_csv(out / "results.csv")
+    assert (table.status == "ok").all() and len(table) == 10
+    for folder in table.folder:  # every case is a whole run folder
+        summary = json.loads((out / folder / "summary.json").read_text())
+        assert summary["t_end"] == pytest.approx(0.25)
+        assert not list((out / folder).rglob(".*.part"))
+
+
+def test_the_dask_executor_runs_a_study_on_a_local_cluster(tmp_path):
+    pytest.importorskip("distributed")
+    from distributed import LocalCluster
+
+    spec = load_study(write(tmp_path, TINY + "[[sweep]]\ngrid = { beta = [0.9, 0.95] }\n"))
+    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
+        executor = DaskExecutor(cluster.scheduler_address)
+        outcome = run_study(spec, tmp_path / "out", executor, report=False)
+        assert executor.slots == 2
+    assert (outcome.total, outcome.ok, outcome.errors) == (2, 2, 0)
+    table = pd.read_csv(tmp_path / "out" / "results.csv")
+    assert (table.status == "ok").all()
+    # The same cases locally: same folders, so nothing reruns.
+    again = run_study(spec, tmp_path / "out", LocalExecutor(1), report=False)
+    assert again.skipped == 2
+
+
+def test_progress_counts_cases_and_stays_quiet_off_a_terminal():
+    stream = io.StringIO()
+    meter = StudyProgress(total=5, skipped=1, slots=2, stream=stream, enabled=True)
+    meter.finished(True, 2.0)
+    meter.finished(False, 4.0)
+    text = meter.text()
+    assert "cases 3/5 done (1 earlier)" in text and "2 running" not in text
+    assert "1 running" in text and "1 failed" in text
+    assert "left ~0:03" in text  # mean 3 s x 2 cases left / 2 workers
+    meter.close()
+    assert stream.getvalue().endswith("\n")
+    quiet = io.StringIO()
+    StudyProgress(total=5, skipped=0, slots=2, stream=quiet).close()  # StringIO is no tty
+    assert quiet.getvalue() == ""
+
+
+def test_local_workers_get_one_blas_thread_each(tmp_path, monkeypatch):
+    """The environment a spawned worker starts with: OMP/OpenBLAS/MKL threads = 1, and the
+    parent's own environment restored afterwards."""
+    from lagbench.study import executors
+
+    monkeypatch.setenv("OMP_NUM_THREADS", "7")
+    seen = {}
+    real = executors.ProcessPoolExecutor
+
+    def spy(*args, **kwargs):
+        seen.update({k: os.environ.get(k) for k in executors.THREAD_VARIABLES})
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(executors, "ProcessPoolExecutor", spy)
+    spec = load_study(write(tmp_path, TINY))
+    assert run_study(spec, tmp_path / "out", LocalExecutor(1), report=False).ok == 1
+    assert set(seen.values()) == {"1"}
+    assert os.environ["OMP_NUM_THREADS"] == "7"
