@@ -40,6 +40,8 @@ BAD = {
     "wrong type of repeats": (GOOD + "[[sweep]]\nrepeats = 'three'\n",
                               ["repeats", "whole number"]),
     "a list in base": (GOOD + "beta = [0.9, 0.95]\n", ["[base] beta", "grid or zip"]),
+    "a table among the swept values": (GOOD + "[[sweep]]\ngrid = { beta = [0.9, [0.95]] }\n",
+                                       ["grid.beta", "strings, numbers or booleans"]),
     "empty sweep": (GOOD + "[[sweep]]\ngrid = { beta = [] }\n", ["grid.beta", "empty sweep"]),
     "zip of unequal lengths": (GOOD + "[[sweep]]\nzip = { beta = [0.9, 0.95], courant = [0.1] }\n",
                                ["zip", "beta: 2, courant: 1"]),

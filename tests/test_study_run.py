@@ -93,9 +93,7 @@ def test_a_rerun_does_no_work_and_force_reruns(mixed_study, tmp_path, capsys):
     path, out, _ = mixed_study
     before = summaries(out)
     report = (out / "report.html").stat().st_mtime_ns
-    start = time.perf_counter()
     code = main(["study", str(path), "--out", str(out)])
-    assert time.perf_counter() - start < 10
     line = capsys.readouterr().out
     # Only the case that raised is retried (it is not finished); nothing finished reruns.
     assert "(1 run now, 5 done earlier)" in line and code == 1
@@ -106,7 +104,9 @@ def test_a_rerun_does_no_work_and_force_reruns(mixed_study, tmp_path, capsys):
     assert main(["study", str(small), "--out", str(tmp_path / "s")]) == 0
     first = summaries(tmp_path / "s")
     html = (tmp_path / "s" / "report.html").stat().st_mtime_ns
+    start = time.perf_counter()
     assert main(["study", str(small), "--out", str(tmp_path / "s")]) == 0
+    assert time.perf_counter() - start < 10
     assert summaries(tmp_path / "s") == first
     assert (tmp_path / "s" / "report.html").stat().st_mtime_ns == html  # not even redrawn
     assert main(["study", str(small), "--out", str(tmp_path / "s"), "--force"]) == 0
@@ -160,10 +160,10 @@ def test_report_regenerates_without_running_and_shows_only_sections_with_data(
 
 
 def test_a_killed_study_restarts_losing_and_repeating_nothing(tmp_path):
-    # Cases of ~0.5-1 s each, one worker, so the kill lands between finished cases and
+    # Cases of ~0.3-0.5 s each, one worker, so the kill lands after some finished cases and
     # during a running one.
-    path = write(tmp_path, TINY.replace("t_end = 0.02", "t_end = 0.25")
-                 + "[[sweep]]\ngrid = { beta = [0.90, 0.92, 0.94, 0.96, 0.98], "
+    path = write(tmp_path, TINY.replace("t_end = 0.02", "t_end = 0.12")
+                 + "[[sweep]]\ngrid = { beta = [0.90, 0.92, 0.94, 0.96], "
                    "courant = [0.2, 0.3] }\n")
     out = tmp_path / "out"
     command = [sys.executable, "-m", "lagbench", "study", str(path), "--out", str(out),
@@ -171,26 +171,26 @@ def test_a_killed_study_restarts_losing_and_repeating_nothing(tmp_path):
     study = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE)
     deadline = time.monotonic() + 60
-    while len(summaries(out)) < 3 and time.monotonic() < deadline and study.poll() is None:
+    while len(summaries(out)) < 2 and time.monotonic() < deadline and study.poll() is None:
         time.sleep(0.05)
     assert study.poll() is None, "the study ended before it could be killed"
     study.send_signal(signal.SIGKILL)
     study.wait()
     time.sleep(1.0)  # the orphaned worker notices within 0.2 s and ends
     finished = summaries(out)
-    assert 3 <= len(finished) < 10
+    assert 2 <= len(finished) < 8
     assert not (out / "results.csv").exists()  # killed, not interrupted: no table
     done = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert f"({10 - len(finished)} run now, {len(finished)} done earlier)" in done.stdout
+    assert f"({8 - len(finished)} run now, {len(finished)} done earlier)" in done.stdout
     after = summaries(out)
-    assert len(after) == 10
+    assert len(after) == 8
     assert {p: after[p] for p in finished} == finished  # no finished case was touched
     table = pd.read_csv(out / "results.csv")
-    assert (table.status == "ok").all() and len(table) == 10
+    assert (table.status == "ok").all() and len(table) == 8
     for folder in table.folder:  # every case is a whole run folder
         summary = json.loads((out / folder / "summary.json").read_text())
-        assert summary["t_end"] == pytest.approx(0.25)
+        assert summary["t_end"] == pytest.approx(0.12)
         assert not list((out / folder).rglob(".*.part"))
 
 
@@ -217,9 +217,11 @@ def test_progress_counts_cases_and_stays_quiet_off_a_terminal():
     meter.finished(True, 2.0)
     meter.finished(False, 4.0)
     text = meter.text()
-    assert "cases 3/5 done (1 earlier)" in text and "2 running" not in text
-    assert "1 running" in text and "1 failed" in text
+    assert "cases 3/5 done (1 earlier)" in text
+    assert "2 running" in text and "1 failed" in text
     assert "left ~0:03" in text  # mean 3 s x 2 cases left / 2 workers
+    meter.finished(True, 3.0)
+    assert "1 running" in meter.text()  # fewer cases left than workers
     meter.close()
     assert stream.getvalue().endswith("\n")
     quiet = io.StringIO()

@@ -48,8 +48,9 @@ def run_case(task: dict[str, Any]) -> dict[str, Any]:
 
     path = Path(task["path"])
     start = time.perf_counter()
-    try:
+    with contextlib.suppress(OSError):  # run() below says what is wrong with the folder
         (path / ERROR_FILE).unlink(missing_ok=True)
+    try:
         config = build_config(task["scene"], task["overrides"])
         result = run(config, path, progress=False, overwrite=True)
         return {"status": result.status, "reason": result.reason,

@@ -190,8 +190,8 @@ def dam_break_figures(table: pd.DataFrame, study_dir: Path, g: float = 9.81) -> 
         p_ax.legend(fontsize=6)
         figures.append((f"Dam break, sweep {group!r}: front and residual height against "
                         "Martin & Moyce (1952), n² = 2.", fig))
-        figures.append((f"Dam break, sweep {group!r}: largest fluid pressure per step, with "
-                        "the paper's peak marked.", hist))
+        figures.append((f"Dam break, sweep {group!r}: largest fluid pressure per step; the "
+                        "star is the paper's peak, 21,492 Pa near t = 0.8 s.", hist))
     return figures
 
 

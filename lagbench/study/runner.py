@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import time
+from contextlib import closing
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -99,11 +100,14 @@ def run_study(spec: StudySpec, out: Path, executor, force: bool = False, confirm
     # Errors of cases not run now stay as the last table had them; the rest are new.
     rerun = {c.folder for c in todo}
     errors = {k: v for k, v in earlier_errors(out).items() if k not in rerun}
+    # closing(): on Ctrl-C the executor's cleanup (cancel what is queued) runs now, not when
+    # the traceback lets go of the generator.
     try:
-        for task, record in executor.run(task_of(out, c) for c in todo):
-            meter.finished(record["status"] == "ok", record["wall_time_s"])
-            if record["reason"] == "error":
-                errors[task["folder"]] = record
+        with closing(executor.run(task_of(out, c) for c in todo)) as finished:
+            for task, record in finished:
+                meter.finished(record["status"] == "ok", record["wall_time_s"])
+                if record["reason"] == "error":
+                    errors[task["folder"]] = record
     finally:
         meter.close()
         # Even after Ctrl-C the table says what is done: it is read from the folders.

@@ -195,7 +195,9 @@ def _sweep(raw: dict, number: int, default_scenes, fail) -> Sweep:
                 raise fail(at, f"must be a list of values, got {options!r}")
             if not options:
                 raise fail(at, "empty sweep: give at least one value, or remove the key")
-            _scalars({key: v for v in options}, f"{where} {part}", fail)
+            for value in options:
+                if not isinstance(value, SCALARS):
+                    raise fail(at, f"values must be strings, numbers or booleans, got {value!r}")
     lengths = {len(v) for v in values["zip"].values()}
     if len(lengths) > 1:
         detail = ", ".join(f"{k}: {len(v)}" for k, v in values["zip"].items())
