@@ -247,3 +247,23 @@ def test_local_workers_get_one_blas_thread_each(tmp_path, monkeypatch):
     assert run_study(spec, tmp_path / "out", LocalExecutor(1), report=False).ok == 1
     assert set(seen.values()) == {"1"}
     assert os.environ["OMP_NUM_THREADS"] == "7"
+
+
+def test_snapshots_read_back_as_written(tmp_path):
+    import numpy as np
+
+    from lagbench.output.snapshots import Snapshot, read_collection, write_pvd, write_vtp
+
+    rng = np.random.default_rng(1)
+    written = [Snapshot(t, rng.normal(size=(5, 2)), rng.normal(size=(5, 2)),
+                        rng.normal(size=5), np.array([0, 0, 1, 2, 0], dtype=np.int32))
+               for t in (0.0, 0.05)]
+    for k, snap in enumerate(written):
+        write_vtp(tmp_path / f"s{k}.vtp", snap)
+    write_pvd(tmp_path / "p.pvd", [(s.t, f"s{k}.vtp") for k, s in enumerate(written)])
+    read = read_collection(tmp_path / "p.pvd")
+    assert [s.label for s in read] == ["initial", "scheduled"]
+    for a, b in zip(written, read, strict=True):
+        assert a.t == b.t
+        for name in ("position", "velocity", "pressure", "kind"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))

@@ -61,6 +61,13 @@ def _panels(n: int, title: str, width: float = 5.0) -> tuple[Figure, list]:
     return fig, axes[:n]
 
 
+def _finish(ax, xlabel: str, ylabel: str, legend_size: float) -> None:
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=legend_size)
+
+
 def _in_group(table: pd.DataFrame, group: str, full: bool = False) -> pd.DataFrame:
     """The group's rows, each ``label`` the one it has in this group: its series, or with
     ``full`` everything the group varied (l0 and seed included)."""
@@ -102,10 +109,7 @@ def convergence_figures(table: pd.DataFrame, metrics: list[str]) -> list:
                     order = fitted_order(mean.index.to_numpy(float), mean.to_numpy(float))
                     ax.loglog(mean.index, mean.values, "o-",
                               label=f"{s['label'].iloc[0]} (order {order:.2f})")
-                ax.set_xlabel("l0")
-                ax.set_ylabel(name)
-                ax.grid(alpha=0.3, which="both")
-                ax.legend(fontsize=7)
+                _finish(ax, "l0", name, 7)
             figures.append((f"{scene}: convergence of the {group!r} sweep; the order is the "
                             "least-squares slope of log error against log l0.", fig))
     return figures
@@ -129,10 +133,7 @@ def work_precision_figures(table: pd.DataFrame, metrics: list[str]) -> list:
                     s = s.sort_values("wall_time_s")
                     ax.loglog(s["wall_time_s"], errors_of(s, name), "o-" if len(s) > 1 else "o",
                               label=f"{group}: {label}" if len(groups) > 1 else label)
-            ax.set_xlabel("wall time (s)")
-            ax.set_ylabel(name)
-            ax.grid(alpha=0.3, which="both")
-            ax.legend(fontsize=6)
+            _finish(ax, "wall time (s)", name, 6)
         figures.append((f"{scene}: work against precision, one point per case "
                         "(lines join the l0 of one series); lower left is better.", fig))
     return figures

@@ -36,6 +36,7 @@ class StudyProgress:
         self.done = 0
         self.failed = 0
         self.case_seconds: list[float] = []
+        self._finished_at = self.start
         self._drawn_at = -float("inf")
         self._width = 0
         self._lock = threading.Lock()
@@ -61,11 +62,14 @@ class StudyProgress:
         if not self.case_seconds:
             return None
         mean = sum(self.case_seconds) / len(self.case_seconds)
-        return mean * (self.to_run - self.done) / self.slots
+        # Counted down between finishes, so the clock moves while long cases run.
+        since = time.perf_counter() - self._finished_at
+        return max(0.0, mean * (self.to_run - self.done) / self.slots - since)
 
     def finished(self, ok: bool, seconds: float) -> None:
         self.done += 1
         self.failed += 0 if ok else 1
+        self._finished_at = time.perf_counter()
         if seconds == seconds:  # not NaN
             self.case_seconds.append(seconds)
         self.draw()
