@@ -215,3 +215,25 @@ def test_the_readme_example_builds():
     assert len(cases) == 6 + 3 + 2 + 2 - 1
     assert ["beta", "resolution"] in [c.groups for c in cases]
     assert {c.scene for c in cases} == {"dam_break", "hydrostatic"}
+
+
+@pytest.mark.parametrize("options, expected", [
+    (["--workers", "0"], "--workers must be at least 1"),
+    (["--scheduler", "tcp://localhost:1"], "--scheduler needs --executor dask"),
+    (["--executor", "slurm"], "invalid choice"),
+], ids=["no workers", "scheduler without dask", "unknown executor"])
+def test_bad_study_options_fail_before_anything_runs(options, expected, tmp_path, capsys):
+    path = tmp_path / "good.toml"
+    path.write_text(GOOD)
+    assert main(["study", str(path), "--out", str(tmp_path / "out"), *options]) == 2
+    err = capsys.readouterr().err
+    assert_one_line_error(err)
+    assert expected in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_missing_study_file_is_one_error_line(tmp_path, capsys):
+    assert main(["study", str(tmp_path / "nope.toml")]) == 2
+    err = capsys.readouterr().err
+    assert_one_line_error(err)
+    assert "nope.toml: cannot read the study file" in err
