@@ -61,11 +61,13 @@ def _panels(n: int, title: str, width: float = 5.0) -> tuple[Figure, list]:
     return fig, axes[:n]
 
 
-def _finish(ax, xlabel: str, ylabel: str, legend_size: float) -> None:
+def _finish(ax, xlabel: str, ylabel: str, legend_size: float | None) -> None:
+    """Labels and grid; a legend in the axes unless ``legend_size`` is None."""
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=legend_size)
+    if legend_size is not None:
+        ax.legend(fontsize=legend_size)
 
 
 def _in_group(table: pd.DataFrame, group: str, full: bool = False) -> pd.DataFrame:
@@ -116,26 +118,36 @@ def convergence_figures(table: pd.DataFrame, metrics: list[str]) -> list:
 
 
 def work_precision_figures(table: pd.DataFrame, metrics: list[str]) -> list:
-    """Error against run time per series: what accuracy each choice buys per second."""
+    """Error against run time: what accuracy each choice buys per second. One point per
+    case (a case shared by several sweeps is drawn once); grey lines join the spacings of
+    a series."""
     figures = []
     ok = table[(table["reason"] == "ok") & np.isfinite(pd.to_numeric(
         table["wall_time_s"], errors="coerce"))]
+    markers = "osD^v<>ph*"
     for scene in ok["scene"].unique():
         rows = ok[ok["scene"] == scene]
         names = error_metrics(rows, metrics)[:MAX_PANELS]
         if not names:
             continue
         fig, axes = _panels(len(names), f"{scene}: error against run time")
-        groups = groups_of(rows)
         for ax, name in zip(axes, names, strict=True):
-            for group in groups:
-                for label, s in _in_group(rows, group).groupby("label", sort=False):
-                    s = s.sort_values("wall_time_s")
-                    ax.loglog(s["wall_time_s"], errors_of(s, name), "o-" if len(s) > 1 else "o",
-                              label=f"{group}: {label}" if len(groups) > 1 else label)
-            _finish(ax, "wall time (s)", name, 6)
-        figures.append((f"{scene}: work against precision, one point per case "
-                        "(lines join the l0 of one series); lower left is better.", fig))
+            for group in groups_of(rows):
+                for _, s in _in_group(rows, group).groupby("label", sort=False):
+                    if s["l0"].nunique() > 1:
+                        s = s.sort_values("wall_time_s")
+                        ax.plot(s["wall_time_s"], errors_of(s, name), "-", color="0.6", lw=1)
+            for k, (_, row) in enumerate(rows.iterrows()):
+                label = next(iter(row["group_points"].values()))
+                ax.plot([row["wall_time_s"]], [abs(float(row[name]))], markers[k // 10 % 10],
+                        color=f"C{k % 10}", label=label, ls="none")
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            _finish(ax, "wall time (s)", name, None)
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside right center", fontsize=7)
+        figures.append((f"{scene}: work against precision, one point per case (grey lines "
+                        "join the spacings of one series); lower left is better.", fig))
     return figures
 
 
@@ -197,12 +209,14 @@ def dam_break_figures(table: pd.DataFrame, study_dir: Path, g: float = 9.81) -> 
 
 
 def snapshot_figures(table: pd.DataFrame, study_dir: Path) -> list:
-    """The paper's Figure 2 panels for the first dam-break case (the study's baseline) and
-    for the finished one with the smallest front error, when that is another."""
+    """The paper's Figure 2 panels for the study's baseline (the first finished dam-break
+    case that sets nothing but [base]; else the first) and for the finished one with the
+    smallest front error, when that is another."""
     dam = table[(table["scene"] == "dam_break") & table["reason"].isin(["ok"])]
     if dam.empty:
         return []
-    chosen = [dam.iloc[0]]
+    base = dam[dam["is_base"]]
+    chosen = [base.iloc[0] if len(base) else dam.iloc[0]]
     errors = pd.to_numeric(dam.get("front_error_mean_rel"), errors="coerce")
     if errors is not None and errors.notna().any():
         best = dam.loc[errors.idxmin()]

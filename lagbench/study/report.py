@@ -53,23 +53,27 @@ SERIES_HIDDEN = ("l0", "seed")
 """Keys that do not name a series: a series is drawn across l0 and averaged over seeds."""
 
 
-def labelled(table: pd.DataFrame, cases) -> pd.DataFrame:
+def labelled(table: pd.DataFrame, cases, base: dict) -> pd.DataFrame:
     """The table with ``label`` (each case's series in its first group), ``group_labels``
     (its series label in every group it belongs to) and ``group_points`` (everything each
-    group varied for it, l0 and seed included: the case's name within that group)."""
+    group varied for it, l0 and seed included: the case's name within that group), and
+    ``is_base``: whether the case sets nothing but the study's [base] values."""
     by_folder = {c.folder: c for c in cases}
     found = [by_folder[f] for f in table["folder"]]
     return table.assign(
         label=[c.label(hide=SERIES_HIDDEN) for c in found],
         group_labels=[{g: c.label(g, SERIES_HIDDEN) for g in c.groups} for c in found],
         group_points=[{g: c.label(g) for g in c.groups} for c in found],
+        is_base=[all(k in base and base[k] == v for k, v in c.overrides.items())
+                 for c in found],
     )
 
 
 def build_sections(study_dir: Path) -> tuple[dict, list[Section]]:
     record, cases = read_study_record(study_dir)
-    table = labelled(write_results(study_dir, cases), cases)
-    metrics = metric_columns(table.drop(columns=["label", "group_labels", "group_points"]))
+    table = labelled(write_results(study_dir, cases), cases, record.get("base", {}))
+    metrics = metric_columns(table.drop(columns=["label", "group_labels", "group_points",
+                                                 "is_base"]))
     sections = []
     figures = convergence_figures(table, metrics)
     if figures:

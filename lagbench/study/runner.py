@@ -63,7 +63,7 @@ def write_study_record(out: Path, spec: StudySpec, cases: list[Case]) -> None:
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / STUDY_COPY, spec.text)
     record = {"name": spec.name, "description": spec.description, "file": str(spec.path),
-              "cases": [case.as_record() for case in cases]}
+              "base": spec.base, "cases": [case.as_record() for case in cases]}
     atomic_write_text(out / STUDY_JSON, json.dumps(record, indent=2) + "\n")
 
 
