@@ -37,7 +37,7 @@ REPORT_HTML = "report.html"
 REPORT_PDF = "report.pdf"
 REPORT_SOURCE = ".report-source.csv"
 """The results table the report was drawn from: an unchanged study is not redrawn."""
-DPI = 100
+DPI = 80
 
 
 @dataclass
