@@ -267,3 +267,27 @@ def test_snapshots_read_back_as_written(tmp_path):
         assert a.t == b.t
         for name in ("position", "velocity", "pressure", "kind"):
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+def test_ctrl_c_stops_the_running_cases_at_once_and_keeps_the_table(tmp_path):
+    # Cases of several seconds: the interrupt lands while they run.
+    path = write(tmp_path, TINY.replace("t_end = 0.02", "t_end = 1.0")
+                 + "[[sweep]]\ngrid = { beta = [0.90, 0.95] }\n")
+    out = tmp_path / "out"
+    study = subprocess.Popen(
+        [sys.executable, "-m", "lagbench", "study", str(path), "--out", str(out)],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        # A group of its own with SIGINT at its default, as a terminal's foreground job.
+        preexec_fn=lambda: (signal.signal(signal.SIGINT, signal.SIG_DFL), os.setpgrp()),
+    )
+    deadline = time.monotonic() + 60
+    while not list(out.glob("cases/*/snapshots")) and time.monotonic() < deadline:
+        time.sleep(0.05)  # the cases are running
+    assert study.poll() is None
+    os.killpg(study.pid, signal.SIGINT)  # Ctrl-C reaches the study and its workers
+    start = time.monotonic()
+    _, err = study.communicate(timeout=30)
+    assert time.monotonic() - start < 5  # no waiting for the running cases to finish
+    assert study.returncode == 130 and err.strip() == "lagbench: interrupted"
+    table = pd.read_csv(out / "results.csv")
+    assert len(table) == 2 and set(table.reason) <= {"ok", "not_run"}

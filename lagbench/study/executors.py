@@ -130,7 +130,14 @@ class LocalExecutor:
                 yield futures[future], _outcome(future)
             clean = True
         finally:
-            # On Ctrl-C the workers got the same SIGINT; do not wait for queued cases.
+            if not clean:
+                # Interrupted (Ctrl-C) or abandoned: stop the running cases now. A pool worker
+                # survives a KeyboardInterrupt (it reports it and takes the next case), and
+                # the interpreter's exit would wait for that case to finish. The unfinished
+                # cases have no summary.json and run again next time. (_processes is
+                # private; Python 3.14's terminate_workers() is the public form.)
+                for process in list(getattr(pool, "_processes", {}).values()):
+                    process.terminate()
             pool.shutdown(wait=clean, cancel_futures=True)
 
 
