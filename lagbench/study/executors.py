@@ -15,6 +15,7 @@ workers by default (``distributed.nanny.pre-spawn-environ``).
 from __future__ import annotations
 
 import contextlib
+import json
 import multiprocessing
 import os
 import threading
@@ -26,7 +27,11 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
+from ..config import build_config
 from ..errors import ConfigError
+from ..output.atomic import atomic_write_text
+from ..output.folder import RunFolder
+from ..simulation import run
 
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                     "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
@@ -37,15 +42,6 @@ traceback. A case with it (and no summary.json) is not finished and runs again n
 
 def run_case(task: dict[str, Any]) -> dict[str, Any]:
     """Run one case into its folder; returns ``{status, reason, wall_time_s}``."""
-    # Imported here, not at the top: a Dask worker unpickling this function should not
-    # pay for (or fail on) anything before the case actually runs.
-    import json
-
-    from ..config import build_config
-    from ..output.atomic import atomic_write_text
-    from ..output.folder import RunFolder
-    from ..simulation import run
-
     path = Path(task["path"])
     start = time.perf_counter()
     with contextlib.suppress(OSError):  # run() below says what is wrong with the folder
