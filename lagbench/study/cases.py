@@ -46,6 +46,8 @@ class Case:
     points: dict[str, dict[str, Any]] = field(default_factory=dict)
     """The swept values per group: a baseline shared by two sweeps is ``beta=0.95`` in one
     and ``l0=0.0073`` in the other, and is drawn in each with that group's label."""
+    ranks: dict[str, int] = field(default_factory=dict)
+    """The case's position in each group's expansion: the order a report draws them in."""
     particles: int = field(default=0, compare=False)
     """Particles at t = 0 (0 when the scene was not built): for the cost estimate."""
 
@@ -66,12 +68,13 @@ class Case:
     def as_record(self) -> dict[str, Any]:
         return {"scene": self.scene, "overrides": self.overrides, "swept": self.swept,
                 "groups": self.groups, "config_hash": self.config_hash, "folder": self.folder,
-                "points": self.points}
+                "points": self.points, "ranks": self.ranks}
 
     @classmethod
     def from_record(cls, record: dict[str, Any]) -> Case:
         return cls(**{k: record[k] for k in ("scene", "overrides", "swept", "groups",
-                                             "config_hash", "folder", "points")})
+                                             "config_hash", "folder", "points", "ranks")
+                      if k in record})
 
 
 def config_hash(config: RunConfig) -> str:
@@ -118,7 +121,7 @@ def expand(spec: StudySpec, confirm: bool = False, check_scenes: bool = True) ->
     cases: dict[str, Case] = {}
     for sweep in spec.sweeps:
         for scene in sweep.scenes:
-            for point in sweep_points(sweep):
+            for rank, point in enumerate(sweep_points(sweep)):
                 overrides = {**spec.base, **sweep.set, **point}
                 config = _build(spec, sweep, scene, overrides)
                 digest = config_hash(config)
@@ -126,11 +129,13 @@ def expand(spec: StudySpec, confirm: bool = False, check_scenes: bool = True) ->
                     if sweep.name not in cases[digest].groups:
                         cases[digest].groups.append(sweep.name)
                         cases[digest].points[sweep.name] = dict(point)
+                        cases[digest].ranks[sweep.name] = rank
                     continue
                 particles = _check_scene(spec, sweep, config, overrides) if check_scenes else 0
                 folder = f"{CASES_DIR}/{readable_name(scene, point)}-{digest}"
                 cases[digest] = Case(scene, overrides, dict(point), [sweep.name], digest,
-                                     folder, config, {sweep.name: dict(point)}, particles)
+                                     folder, config, {sweep.name: dict(point)},
+                                     {sweep.name: rank}, particles)
     return list(cases.values())
 
 

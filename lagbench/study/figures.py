@@ -75,7 +75,9 @@ def _in_group(table: pd.DataFrame, group: str, full: bool = False) -> pd.DataFra
     ``full`` everything the group varied (l0 and seed included)."""
     rows = table[table["groups"].str.split(";").apply(lambda gs: group in gs)]
     column = "group_points" if full else "group_labels"
-    return rows.assign(label=[labels[group] for labels in rows[column]])
+    rows = rows.assign(label=[labels[group] for labels in rows[column]],
+                       rank=[ranks.get(group, 0) for ranks in rows["group_ranks"]])
+    return rows.sort_values("rank", kind="stable")
 
 
 def errors_of(rows: pd.DataFrame, name: str) -> pd.Series:
@@ -256,8 +258,8 @@ def stability_figure(table: pd.DataFrame) -> list:
                    c=[colours[r] for r in rows["reason"]])
         for k, (_, row) in enumerate(rows.iterrows()):
             if row["reason"] not in ("ok", "not_run", "error") and pd.notna(row["t_reached"]):
-                ax.annotate(f"{row['t_reached']:.3g} s", (k, 0), xytext=(0, -17),
-                            textcoords="offset points", ha="center", fontsize=6)
+                ax.annotate(f"{row['t_reached']:.3g} s", (k, 0), xytext=(12, 0),
+                            textcoords="offset points", va="center", fontsize=6)
         ax.set_xticks(x, rows["label"], rotation=30, ha="right", fontsize=6)
         ax.set_yticks([])
         ax.set_xlim(-0.7, max(widest, 1) - 0.3)

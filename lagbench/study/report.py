@@ -64,6 +64,7 @@ def labelled(table: pd.DataFrame, cases, base: dict) -> pd.DataFrame:
         label=[c.label(hide=SERIES_HIDDEN) for c in found],
         group_labels=[{g: c.label(g, SERIES_HIDDEN) for g in c.groups} for c in found],
         group_points=[{g: c.label(g) for g in c.groups} for c in found],
+        group_ranks=[c.ranks for c in found],
         is_base=[all(k in base and base[k] == v for k, v in c.overrides.items())
                  for c in found],
     )
@@ -71,9 +72,9 @@ def labelled(table: pd.DataFrame, cases, base: dict) -> pd.DataFrame:
 
 def build_sections(study_dir: Path) -> tuple[dict, list[Section]]:
     record, cases = read_study_record(study_dir)
-    table = labelled(write_results(study_dir, cases), cases, record.get("base", {}))
-    metrics = metric_columns(table.drop(columns=["label", "group_labels", "group_points",
-                                                 "is_base"]))
+    results = write_results(study_dir, cases)
+    metrics = metric_columns(results)
+    table = labelled(results, cases, record.get("base", {}))
     sections = []
     figures = convergence_figures(table, metrics)
     if figures:
