@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 
 from ..output.figures import pressure_snapshots_figure
 from ..output.folder import COLLECTION, TIMESERIES
@@ -120,36 +121,43 @@ def convergence_figures(table: pd.DataFrame, metrics: list[str]) -> list:
 
 
 def work_precision_figures(table: pd.DataFrame, metrics: list[str]) -> list:
-    """Error against run time: what accuracy each choice buys per second. One point per
-    case (a case shared by several sweeps is drawn once); grey lines join the spacings of
-    a series."""
+    """Error against run time: what accuracy each choice buys per second. A series over l0
+    is one coloured line; every other case one point (drawn once, however many sweeps share
+    it)."""
     figures = []
     ok = table[(table["reason"] == "ok") & np.isfinite(pd.to_numeric(
         table["wall_time_s"], errors="coerce"))]
-    markers = "osD^v<>ph*"
     for scene in ok["scene"].unique():
         rows = ok[ok["scene"] == scene]
         names = error_metrics(rows, metrics)[:MAX_PANELS]
         if not names:
             continue
+        groups = groups_of(rows)
         fig, axes = _panels(len(names), f"{scene}: error against run time")
         for ax, name in zip(axes, names, strict=True):
-            for group in groups_of(rows):
-                for _, s in _in_group(rows, group).groupby("label", sort=False):
+            drawn: set[str] = set()
+            style = (f"{'osD^v<>ph*'[k // 10 % 10]}-C{k % 10}" for k in range(10**6))
+            for group in groups:
+                for label, s in _in_group(rows, group).groupby("label", sort=False):
                     if s["l0"].nunique() > 1:
-                        s = s.sort_values("wall_time_s")
-                        ax.plot(s["wall_time_s"], errors_of(s, name), "-", color="0.6", lw=1)
-            for k, (_, row) in enumerate(rows.iterrows()):
-                label = next(iter(row["group_points"].values()))
-                ax.plot([row["wall_time_s"]], [abs(float(row[name]))], markers[k // 10 % 10],
-                        color=f"C{k % 10}", label=label, ls="none")
+                        # Repeats (seeds) at one l0 are one point: their mean.
+                        mean = s.assign(e=errors_of(s, name)).groupby("l0")[
+                            ["wall_time_s", "e"]].mean().sort_values("wall_time_s")
+                        ax.plot(mean["wall_time_s"], mean["e"], next(style),
+                                label=f"{group}: {label}" if len(groups) > 1 else label)
+                        drawn.update(s["case"])
+            for _, row in rows[~rows["case"].isin(drawn)].iterrows():
+                ax.plot([row["wall_time_s"]], [abs(float(row[name]))], next(style),
+                        label=next(iter(row["group_points"].values())))
             ax.set_xscale("log")
             ax.set_yscale("log")
+            # A log axis spanning less than a decade labels its minor ticks, which collide.
+            ax.xaxis.set_minor_formatter(NullFormatter())
             _finish(ax, "wall time (s)", name, None)
         handles, labels = axes[0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="outside right center", fontsize=7)
-        figures.append((f"{scene}: work against precision, one point per case (grey lines "
-                        "join the spacings of one series); lower left is better.", fig))
+        figures.append((f"{scene}: work against precision: a line per series over l0, a "
+                        "point per other case; lower left is better.", fig))
     return figures
 
 
