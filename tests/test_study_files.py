@@ -12,7 +12,7 @@ from lagbench.config import STRATEGY_FAMILIES, build_config
 from lagbench.registry import parse_spec_string
 from lagbench.scenes import SCENES
 from lagbench.study import CONFIRM_ABOVE, StudyFileError, expand, load_study, parse_study
-from lagbench.study.cases import count_cases, sweep_points
+from lagbench.study.cases import count_cases, parameter_value, sweep_points
 
 from .test_cli import assert_one_line_error
 
@@ -123,6 +123,13 @@ grid = { laplacian = { stabilisation = [0.0, 1.0] } }
         {"laplacian.kernel_below": 0.5, "laplacian.stabilisation": 1.0},
     ]
     assert cases[1].config.strategy("laplacian").stabilisation == 1.0
+    # The table names the strategy with the parameters that differ from their defaults.
+    resolved = cases[1].config.as_dict()
+    assert parameter_value(resolved, "laplacian") == \
+        "collocation:stabilisation=1.0,kernel_below=0.5"
+    assert parameter_value(resolved, "laplacian.stabilisation") == 1.0
+    assert parameter_value(resolved, "approximation") == "mls2"
+    assert parameter_value(resolved, "l0") == 0.0073
 
 
 def test_folders_are_deterministic_readable_and_follow_the_resolved_config():

@@ -197,8 +197,23 @@ def parameter_value(config: dict[str, Any], key: str) -> Any:
     if dot and family in STRATEGY_FAMILIES:
         return (config.get(family) or {}).get(param)
     if key in STRATEGY_FAMILIES:
-        spec = config.get(key) or {}
-        return spec.get("name") if isinstance(spec, dict) else spec
+        return _spec_text(key, config.get(key))
     if key in config:
         return config[key]
     return (config.get("scene_params") or {}).get(key)
+
+
+def _spec_text(family: str, spec: Any) -> Any:
+    """A resolved strategy as a study file writes it: its name, and its parameters that
+    differ from their defaults (``collocation:stabilisation=0.5``), so that two cases that
+    differ only in a strategy parameter differ in the table."""
+    if not isinstance(spec, dict):
+        return spec
+    name = spec.get("name")
+    try:
+        defaults = STRATEGY_FAMILIES[family].parameters(name)
+    except ConfigError:  # a strategy this lagbench does not know (an older study folder)
+        return name
+    changed = [f"{k}={v}" for k, v in spec.items()
+               if k in defaults and defaults[k] != v]
+    return name + (":" + ",".join(changed) if changed else "")
