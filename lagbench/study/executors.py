@@ -167,6 +167,12 @@ class DaskExecutor:
         self.description = (f"dask, scheduler {scheduler}" if scheduler
                             else f"dask, LocalCluster of {self.workers} processes")
 
+    def check(self) -> None:
+        """Refuse (ConfigError) an unreachable scheduler before the study writes anything."""
+        if self.scheduler is not None:
+            client, _ = self._client()
+            client.close()
+
     def _client(self):
         from distributed import Client, LocalCluster
 

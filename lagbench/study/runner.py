@@ -90,6 +90,8 @@ def run_study(spec: StudySpec, out: Path, executor, force: bool = False, confirm
     start = time.perf_counter()
     out = Path(out)
     cases = expand(spec, confirm=confirm)
+    if hasattr(executor, "check"):
+        executor.check()
     write_study_record(out, spec, cases)
     todo = [c for c in cases if force or not (out / c.folder / SUMMARY).exists()]
     # Longest first, so that the last case to finish is a short one and no worker idles.
