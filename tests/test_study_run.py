@@ -135,8 +135,11 @@ def test_the_report_embeds_valid_figures_and_has_pages_per_section(mixed_study):
         assert pixels.shape[0] > 100 and pixels.shape[1] > 100
         assert pixels.std() > 0  # not a blank canvas
     assert "order" in text and "pressure_blowup" in text and "21,492 Pa" in text
-    # A text page per section, and a page per figure.
+    # A text page per section, and a page per figure, each holding its image.
+    pdf = (out / "report.pdf").read_bytes()
+    assert pdf.startswith(b"%PDF-") and pdf.rstrip().endswith(b"%%EOF")
     assert _pdf_pages(out / "report.pdf") == len(sections) + len(images)
+    assert len(re.findall(rb"/Subtype\s*/Image", pdf)) == len(images)
 
 
 def test_report_regenerates_without_running_and_shows_only_sections_with_data(
