@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .approximation import KernelMPS, LeastSquares
+from .approximation import KernelMPS, LeastSquares, Operators
 from .approximation.mls import least_squares_operators
 from .errors import ConfigError
 from .neighbors import NeighborList
@@ -31,8 +31,13 @@ class MPSGradient:
     def __post_init__(self) -> None:
         WEIGHTS.get_class(self.weight)
 
-    def __call__(self, pairs: NeighborList, p: np.ndarray, l0: float) -> np.ndarray:
-        ops = KernelMPS(weight=self.weight).operators(pairs, l0)
+    def __call__(
+        self, pairs: NeighborList, p: np.ndarray, l0: float, kernel_ops: Operators | None = None
+    ) -> np.ndarray:
+        """``kernel_ops``: the MPS kernel operators of ``pairs`` with the MPS weight, when the
+        caller has them already (the stepper builds them for the kernel Laplacian rows)."""
+        same = kernel_ops is not None and self.weight == "mps" and kernel_ops.pairs is pairs
+        ops = kernel_ops if same else KernelMPS(weight=self.weight).operators(pairs, l0)
         p_ref = np.minimum(p, pairs.min(p[pairs.j]))
         return ops.apply_gradient(p, reference=p_ref)
 
@@ -48,7 +53,9 @@ class LeastSquaresGradient:
         if self.order not in (1, 2):
             raise ConfigError(f"mls gradient order must be 1 or 2, got {self.order}")
 
-    def __call__(self, pairs: NeighborList, p: np.ndarray, l0: float) -> np.ndarray:
+    def __call__(
+        self, pairs: NeighborList, p: np.ndarray, l0: float, kernel_ops: Operators | None = None
+    ) -> np.ndarray:
         ops = least_squares_operators(
             pairs, self.order, WEIGHTS.resolve(self.weight), LeastSquares.rcond
         )

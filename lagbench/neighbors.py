@@ -2,7 +2,7 @@
 
 Every step does one search, at r*. Pairs (i, j), i != j, are sorted by i so that
 ``indptr[i]:indptr[i+1]`` slices the neighbours of i; pair quantities live in flat arrays
-and are summed per particle with one sparse product (``NeighborList.sum``).
+and are reduced per particle over those slices (``NeighborList.sum``, ``min``).
 """
 
 from __future__ import annotations
@@ -10,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 
@@ -29,22 +28,25 @@ class NeighborList:
     rij: np.ndarray
     dist: np.ndarray
     indptr: np.ndarray
-    _summer: sp.csr_matrix
 
-    @property
-    def counts(self) -> np.ndarray:
-        return np.diff(self.indptr)
+    counts: np.ndarray
+    """Neighbours of each particle: np.diff(indptr)."""
 
     def sum(self, pair_values: np.ndarray) -> np.ndarray:
         """Per-particle sums of pair values (shape (npairs,) or (npairs, k))."""
-        return self._summer @ pair_values
+        return self._reduce(np.add, pair_values, 0.0)
 
     def min(self, pair_values: np.ndarray) -> np.ndarray:
         """Per-particle minimum of pair values; +inf for a particle with no neighbour."""
-        out = np.full(self.n, np.inf)
+        return self._reduce(np.minimum, pair_values, np.inf)
+
+    def _reduce(self, ufunc: np.ufunc, pair_values: np.ndarray, empty: float) -> np.ndarray:
+        out = np.full((self.n, *pair_values.shape[1:]), empty)
         has = self.counts > 0
         if len(pair_values):
-            out[has] = np.minimum.reduceat(pair_values, self.indptr[:-1][has])
+            # Rows with pairs start at strictly increasing offsets, and each slice runs to
+            # the next such start: empty rows in between hold no pair.
+            out[has] = ufunc.reduceat(pair_values, self.indptr[:-1][has], axis=0)
         return out
 
     def subset(self, keep: np.ndarray) -> NeighborList:
@@ -67,7 +69,7 @@ def find_neighbors(
     pairs = tree.query_pairs(radius, output_type="ndarray")
     a = np.concatenate([pairs[:, 0], pairs[:, 1]])
     b = np.concatenate([pairs[:, 1], pairs[:, 0]])
-    order = np.lexsort((b, a))
+    order = np.argsort(a * n + b)  # by i, then j: one integer key sorts faster than lexsort
     i, j = a[order], b[order]
     rij = position[j] - position[i]
     if box is not None:
@@ -79,6 +81,4 @@ def find_neighbors(
 def _from_sorted_pairs(n, radius, i, j, rij, dist) -> NeighborList:
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(i, minlength=n), out=indptr[1:])
-    npairs = len(i)
-    summer = sp.csr_matrix((np.ones(npairs), np.arange(npairs), indptr), shape=(n, npairs))
-    return NeighborList(n, radius, i, j, rij, dist, indptr, summer)
+    return NeighborList(n, radius, i, j, rij, dist, indptr, np.diff(indptr))

@@ -26,6 +26,7 @@ class Registry:
     def __init__(self, family: str):
         self.family = family
         self._classes: dict[str, type] = {}
+        self._by_string: dict[str, Any] = {}
 
     def register(self, name: str) -> Callable[[type], type]:
         def decorate(cls: type) -> type:
@@ -35,6 +36,7 @@ class Registry:
                 raise TypeError(f"{cls.__name__} must be a dataclass to be registered")
             cls.name = name
             self._classes[name] = cls
+            self._by_string.clear()
             return cls
 
         return decorate
@@ -58,7 +60,11 @@ class Registry:
         if isinstance(spec, tuple(self._classes.values())):
             return spec
         if isinstance(spec, str):
-            name, params = parse_spec_string(spec)
+            # Strategies are frozen, so one instance per spec string serves every caller
+            # (operators resolve their weight function on every step).
+            if spec not in self._by_string:
+                self._by_string[spec] = self.resolve(parse_spec_string(spec))
+            return self._by_string[spec]
         elif isinstance(spec, tuple | list) and len(spec) == 2 and isinstance(spec[1], dict):
             name, params = spec[0], dict(spec[1])
         elif isinstance(spec, dict) and "name" in spec:

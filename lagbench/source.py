@@ -28,6 +28,8 @@ SOURCES = Registry("source")
 class DensitySource:
     """b = (n* - n0) / n0 (eq. 37)."""
 
+    uses_operators = False
+
     def rhs(self, n_star: np.ndarray, n0: float, ops: Operators, u_star, dt: float):
         return compression(n_star, n0)
 
@@ -38,6 +40,7 @@ class MixedSource:
     """b = -dt div u* + gamma (n* - n0) / n0 (Tanaka & Masunaga 2010)."""
 
     gamma: float = 0.05
+    uses_operators = True
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.gamma <= 1.0:

@@ -135,18 +135,10 @@ class Stepper:
         surface = self.free_surface.detect(n_star, self.n0, pairs.counts, self.lattice_count)
         # IV
         cloud = pairs.subset(self.carriers[pairs.j] & self.has_row[pairs.i])
-        ops = self.approximation.operators(cloud, self.l0)
-        source = self.source.rhs(n_star, self.n0, ops, u_star, dt)
-        kernel_rows = None
-        if self.approximation.name != "kernel":
-            kernel_rows = self.laplacian.kernel_rows(cloud, self.lattice_count, self.kernel_rows)
-        stencil = self.laplacian.stencil(ops, self.l0)
-        if kernel_rows is not None:
-            kernel = self.laplacian.stencil(self.row_kernel.operators(cloud, self.l0), self.l0)
-            stencil = merge_rows(stencil, kernel, kernel_rows)
         rows = self.walls.laplacian_rows(ps, surface)
-        poor = ~ops.valid if kernel_rows is None else (~ops.valid | kernel_rows)
-        n_fallback = int(np.count_nonzero(rows & poor & fluid))
+        kernel_ops = self.row_kernel.operators(cloud, self.l0)
+        stencil, ops, n_fallback = self.pressure_stencil(cloud, rows, kernel_ops)
+        source = self.source.rhs(n_star, self.n0, ops, u_star, dt)
         extra = self.walls.extra_rows(ps, pairs, cfg.rho, self.setup.gravity)
         system = assemble(
             stencil, rows, extra, source, dt, cfg.rho, self.pressure_eq.compressibility, self.l0
@@ -160,7 +152,7 @@ class Stepper:
             # Koshizuka & Oka (1996): a liquid that cannot sustain tension.
             np.maximum(p, 0.0, out=p)
         # V, VI
-        grad = self.gradient(cloud, p, self.l0)
+        grad = self.gradient(cloud, p, self.l0, kernel_ops)
         velocity = u_star
         velocity[fluid] -= (dt / cfg.rho) * grad[fluid]
         ps.position[fluid] += dt * velocity[fluid]
@@ -189,6 +181,33 @@ class Stepper:
         self.check(record)
         timer.lap("rest")
         return record
+
+    def pressure_stencil(self, cloud, rows: np.ndarray, kernel_ops):
+        """The Laplacian of every row in the system, the operators fitted for it, and how
+        many fluid rows did not get the approximation's full-order row.
+
+        Rows that take the kernel's row (the wall model's, sparse clouds) are not fitted at
+        all, nor are free-surface particles (p = 0, no row): on the seed dam break that is
+        about half the particles, and the fit is the costliest part of a step. A source
+        that needs the operators (``mixed``) gets them on every row of the system.
+        """
+        if self.approximation.order == 0:
+            ops = self.approximation.operators(cloud, self.l0)
+            return self.laplacian.stencil(ops, self.l0), ops, int(
+                np.count_nonzero(rows & ~ops.valid & self.fluid)
+            )
+        kernel_rows = self.laplacian.kernel_rows(cloud, self.lattice_count, self.kernel_rows)
+        if kernel_rows is None:
+            kernel_rows = np.zeros(cloud.n, dtype=bool)
+        fitted = rows if self.source.uses_operators else rows & ~kernel_rows
+        ops = self.approximation.operators(cloud.subset(fitted[cloud.i]), self.l0)
+        stencil = merge_rows(
+            self.laplacian.stencil(ops, self.l0),
+            self.laplacian.stencil(kernel_ops, self.l0),
+            kernel_rows | ~fitted,
+        )
+        poor = rows & (~ops.valid | kernel_rows) & self.fluid
+        return stencil, ops, int(np.count_nonzero(poor))
 
     def check(self, record: StepRecord) -> None:
         ps = self.ps

@@ -111,7 +111,9 @@ def least_squares_operators(pairs: NeighborList, order: int, weight, rcond: floa
     lower = order - 1
     while lower >= 1 and not ops.valid.all():
         # Only the particles whose cloud failed are refitted at the lower order.
-        failed = ops.order < 0
+        failed = (ops.order < 0) & (pairs.counts > 0)
+        if not failed.any():
+            break
         fallback = _fit(pairs.subset(failed[pairs.i]), lower, weight, rcond)
         _substitute(ops, fallback, failed & fallback.valid)
         lower -= 1
@@ -134,15 +136,21 @@ def _fit(pairs: NeighborList, order: int, weight, rcond: float) -> Operators:
     m = P.shape[1]
     w = weight(pairs.dist, h)
     w0 = weight.self_weight(h)
-    moments = pairs.sum((w[:, None, None] * P[:, :, None] * P[:, None, :]).reshape(-1, m * m))
-    A = np.asarray(moments).reshape(n, m, m)
+    upper_a, upper_b = np.triu_indices(m)
+    # A is symmetric: sum the upper triangle only, then mirror it.
+    upper = pairs.sum(w[:, None] * P[:, upper_a] * P[:, upper_b])
+    A = np.empty((n, m, m))
+    A[:, upper_a, upper_b] = upper
+    A[:, upper_b, upper_a] = upper
     A[:, 0, 0] += w0  # the star point itself: P(0) = e_0
-    valid = _well_conditioned(A, pairs.counts + 1, m, rcond)
-    A[~valid] = np.eye(m)
-    T = derivative_targets(dim, order, h)
-    G = np.linalg.solve(A, np.broadcast_to(T, (n, m, T.shape[1])))
+    # Only clouds with enough points for the base are factorised: a caller that needs a
+    # few rows passes only their pairs, and the rest cost nothing.
+    enough = np.flatnonzero(pairs.counts + 1 >= m)
+    valid = np.zeros(n, dtype=bool)
+    inverse = np.zeros((n, m, m))
+    valid[enough], inverse[enough] = _conditioned_inverse(A[enough], rcond)
+    G = inverse @ derivative_targets(dim, order, h)
     coef = w[:, None] * np.einsum("pm,pmk->pk", P, G[pairs.i])
-    coef[~valid[pairs.i]] = 0.0
     value_self = np.where(valid, w0 * G[:, 0, 0], 0.0)
     lap = coef[:, 1 + dim] if order >= 2 else np.zeros(len(w))
     return Operators(
@@ -156,11 +164,29 @@ def _fit(pairs: NeighborList, order: int, weight, rcond: float) -> Operators:
     )
 
 
-def _well_conditioned(A: np.ndarray, cloud_size: np.ndarray, m: int, rcond: float) -> np.ndarray:
-    enough = cloud_size >= m
-    eig = np.linalg.eigvalsh(np.where(enough[:, None, None], A, np.eye(m)))
-    ratio = eig[:, 0] / np.maximum(eig[:, -1], np.finfo(float).tiny)
-    return enough & (ratio > rcond)
+def _conditioned_inverse(A: np.ndarray, rcond: float) -> tuple[np.ndarray, np.ndarray]:
+    """Which moment matrices have a reciprocal condition number above ``rcond``, and their
+    inverses (zero for the others).
+
+    The condition is measured in the 1-norm, 1 / (|A|_1 |A^-1|_1), the quantity LAPACK's
+    xGECON estimates; it is within a factor m of the 2-norm one, and it comes with the
+    inverse the fit needs anyway, at a third of the cost of an eigenvalue decomposition.
+    """
+    try:
+        inverse = np.linalg.inv(A)
+    except np.linalg.LinAlgError:
+        # Some matrix is exactly singular (a cloud on a line, say): invert the others.
+        eig = np.linalg.eigvalsh(A)
+        nonsingular = eig[:, 0] > np.finfo(float).eps * np.abs(eig[:, -1])
+        inverse = np.zeros_like(A)
+        inverse[nonsingular] = np.linalg.inv(A[nonsingular])
+    norm = np.abs(A).sum(axis=1).max(axis=1)
+    norm_inverse = np.abs(inverse).sum(axis=1).max(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = 1.0 / (norm * norm_inverse)
+    conditioned = np.isfinite(ratio) & (ratio > rcond)
+    inverse[~conditioned] = 0.0
+    return conditioned, inverse
 
 
 def _substitute(ops: Operators, other: Operators, rows: np.ndarray) -> None:
