@@ -21,3 +21,5 @@ class SimulationFailure(LagbenchError):
         super().__init__(f"{reason}: {detail}")
         self.reason = reason
         self.detail = detail
+        self.record = None
+        """The StepRecord of the step that failed its checks, when it got that far."""

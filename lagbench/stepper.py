@@ -178,7 +178,11 @@ class Stepper:
             n_removed=self.n_removed,
             observables=observables,
         )
-        self.check(record)
+        try:
+            self.check(record)
+        except SimulationFailure as failure:
+            failure.record = record  # the failing step belongs in the time series too
+            raise
         timer.lap("rest")
         return record
 
@@ -268,10 +272,19 @@ def run_steps(
     stops = sorted(set(pending) | {t_end})
     for stop in stops:
         while stepper.t < stop - 1e-12:
-            record = stepper.step(stepper.next_dt(stop))
-            records.append(record)
-            if on_step:
-                on_step(record)
+            try:
+                record = stepper.step(stepper.next_dt(stop))
+            except SimulationFailure as failure:
+                if failure.record is not None:
+                    _keep(failure.record, records, on_step)
+                raise
+            _keep(record, records, on_step)
         if on_snapshot and stop in pending:
             on_snapshot(stop, stepper.ps)
     return records
+
+
+def _keep(record: StepRecord, records: list[StepRecord], on_step) -> None:
+    records.append(record)
+    if on_step:
+        on_step(record)

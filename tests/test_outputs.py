@@ -8,6 +8,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from lagbench.config import build_config
@@ -125,9 +126,11 @@ def test_a_failed_run_writes_what_it_has(failed):
     assert result.status.startswith("failed: pressure_blowup: ")
     summary = strict_json(out / "summary.json")
     assert summary["reason"] == "pressure_blowup" and summary["status"] == result.status
-    assert summary["steps"] == 0 and summary["metrics"] == {}
-    assert summary["metrics_error"]
-    assert (out / "timeseries.csv").read_text().startswith("step,t,dt,")
+    # The step that failed its checks is in the time series, with the pressure that
+    # failed them.
+    assert summary["steps"] == 1
+    series = pd.read_csv(out / "timeseries.csv")
+    assert len(series) == 1 and series["p_max"].iloc[0] > 1e-3 * 2864.52
     # The initial state and the state that failed the checks, for a look in ParaView.
     assert [s.label for s in result.snapshots] == ["initial", "final"]
     assert len(list((out / "snapshots").glob("*.vtp"))) == 2

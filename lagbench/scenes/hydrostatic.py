@@ -51,7 +51,9 @@ class HydrostaticTank:
             y = particles.position[fluid, 1]
             p = particles.pressure[fluid]
             band = y < probe_top
-            slope, intercept = np.polyfit(y[band] - geom.floor, p[band], 1)
+            intercept = np.nan  # a floor no particle is near has no pressure to read
+            if np.unique(y[band]).size >= 2:
+                _, intercept = np.polyfit(y[band] - geom.floor, p[band], 1)
             drift = np.sqrt(((particles.position[fluid] - start) ** 2).sum(axis=1)).max()
             return {"bottom_pressure": float(intercept), "max_drift_l0": float(drift / l0)}
 
