@@ -13,14 +13,23 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .neighbors import wrap
 from .particles import FLUID, ParticleSet
 
 
-def collide(ps: ParticleSet, l0: float, dt: float, distance: float, restitution: float) -> int:
-    """Apply collisions in place; return how many pairs collided."""
+def collide(
+    ps: ParticleSet, l0: float, dt: float, distance: float, restitution: float,
+    box: np.ndarray | None = None,
+) -> int:
+    """Apply collisions in place; return how many pairs collided. ``box``: periodic lengths
+    (pairs across the box faces collide too, with the minimum-image normal)."""
     if distance <= 0:
         return 0
-    pairs = cKDTree(ps.position).query_pairs(distance * l0, output_type="ndarray")
+    if box is not None:
+        tree = cKDTree(wrap(ps.position, box), boxsize=box)
+    else:
+        tree = cKDTree(ps.position)
+    pairs = tree.query_pairs(distance * l0, output_type="ndarray")
     if len(pairs) == 0:
         return 0
     i, j = pairs[:, 0], pairs[:, 1]
@@ -28,6 +37,8 @@ def collide(ps: ParticleSet, l0: float, dt: float, distance: float, restitution:
     keep = fluid_i | fluid_j
     i, j, fluid_i, fluid_j = i[keep], j[keep], fluid_i[keep], fluid_j[keep]
     rij = ps.position[j] - ps.position[i]
+    if box is not None:
+        rij -= box * np.round(rij / box)
     dist = np.maximum(np.linalg.norm(rij, axis=1), 1e-12 * l0)
     normal = rij / dist[:, None]
     approach = np.einsum("kd,kd->k", ps.velocity[j] - ps.velocity[i], normal)

@@ -52,3 +52,16 @@ class BetaNumberDensity:
         if self.min_neighbours > 0:
             surface |= counts < self.min_neighbours * lattice_count
         return surface
+
+
+@FREE_SURFACE.register("none")
+@dataclass(frozen=True)
+class NoFreeSurface:
+    """No particle is free surface: for flows that fill their (periodic) domain. With no
+    Dirichlet particle the pressure is fixed only up to a constant, so a scene that uses this
+    must fix it explicitly (``Setup.pinned``), else the pressure system is singular."""
+
+    def detect(
+        self, number_density: np.ndarray, n0: float, counts: np.ndarray, lattice_count: int
+    ) -> np.ndarray:
+        return np.zeros(len(number_density), dtype=bool)

@@ -89,6 +89,37 @@ class PointCollocation:
         return Stencil(pairs.n, pairs.i, pairs.j, offdiag, diag)
 
 
+def pressure_stencil(
+    approximation,
+    laplacian,
+    cloud: NeighborList,
+    l0: float,
+    lattice_count: int,
+    forced_kernel_rows: np.ndarray | None = None,
+) -> tuple[Operators, Stencil, np.ndarray | None]:
+    """The Laplacian rows of a pressure problem on ``cloud``: the one place where a
+    Laplacian strategy turns an approximation's operators into a stencil.
+
+    The time stepper and the static verification scenes (poisson_mms) both call this, so
+    what the verification measures is what the runs use. Returns the operators (for the
+    source term and the gradient), the stencil, and the rows handed to the MPS kernel
+    (``forced_kernel_rows``, for example the wall model's, plus the laplacian's own
+    choice; None when no row is), so the caller can count them.
+    """
+    # Imported here: approximation/kernel.py does not depend on the Laplacian family.
+    from .approximation import KernelMPS
+
+    ops = approximation.operators(cloud, l0)
+    kernel_rows = None
+    if approximation.name != "kernel":
+        kernel_rows = laplacian.kernel_rows(cloud, lattice_count, forced_kernel_rows)
+    stencil = laplacian.stencil(ops, l0)
+    if kernel_rows is not None:
+        kernel = laplacian.stencil(KernelMPS().operators(cloud, l0), l0)
+        stencil = merge_rows(stencil, kernel, kernel_rows)
+    return ops, stencil, kernel_rows
+
+
 def merge_rows(base: Stencil, other: Stencil, use_other: np.ndarray) -> Stencil:
     """Rows of ``other`` where ``use_other`` (per particle) is true, of ``base`` elsewhere."""
     keep_base = ~use_other[base.row]

@@ -61,7 +61,7 @@ def find_neighbors(
     n = len(position)
     if box is not None:
         box = np.asarray(box, dtype=float)
-        tree = cKDTree(np.mod(position, box), boxsize=box)
+        tree = cKDTree(wrap(position, box), boxsize=box)
     else:
         tree = cKDTree(position)
     pairs = tree.query_pairs(radius, output_type="ndarray")
@@ -74,6 +74,14 @@ def find_neighbors(
         rij -= box * np.round(rij / box)
     dist = np.sqrt(np.einsum("kd,kd->k", rij, rij))
     return _from_sorted_pairs(n, radius, i, j, rij, dist)
+
+
+def wrap(position: np.ndarray, box: np.ndarray) -> np.ndarray:
+    """Positions brought into [0, box) per axis. np.mod alone can return box itself for a
+    tiny negative coordinate (round-off), which cKDTree's periodic search refuses."""
+    box = np.asarray(box, dtype=float)
+    wrapped = np.mod(position, box)
+    return np.where(wrapped >= box, 0.0, wrapped)
 
 
 def _from_sorted_pairs(n, radius, i, j, rij, dist) -> NeighborList:

@@ -24,7 +24,7 @@ from .output.folder import OutputExistsError
 from .output.progress import ProgressLine
 from .particles import FLUID, ParticleSet
 from .scenes.base import Setup
-from .stepper import Stepper, StepRecord, run_steps
+from .stepper import StageTimer, Stepper, StepRecord, run_steps
 
 NUMERICAL_ERRORS = (np.linalg.LinAlgError, FloatingPointError, ZeroDivisionError)
 """Errors that mean the numbers went bad, not the code: the stepper should turn them into
@@ -62,12 +62,14 @@ class RunResult:
         return self.status == "ok"
 
 
-def build_stepper(config: RunConfig) -> Stepper:
-    """The scene's particles and method parts, and a stepper for them.
+def build_stepper(config: RunConfig) -> Stepper | Setup:
+    """The scene's particles and method parts, and a stepper for them; a static scene's
+    Setup (it has a ``solve``) is returned as it is, since it is never stepped.
 
     Raises ConfigError when the scene cannot be built with these parameters.
     """
-    return Stepper(config, config._scene.build(config))
+    setup = config._scene.build(config)
+    return setup if setup.solve is not None else Stepper(config, setup)
 
 
 def simulate(
@@ -84,6 +86,8 @@ def simulate(
     wanted configuration errors before committing to the run.
     """
     stepper = stepper if stepper is not None else build_stepper(config)
+    if isinstance(stepper, Setup):
+        return simulate_static(config, stepper, on_snapshot)
     records: list[StepRecord] = []
     snapshots: list[Snapshot] = []
 
@@ -132,6 +136,42 @@ def simulate(
         n_fluid=int(np.count_nonzero(initial_kind == FLUID)),
         n_solid=int(np.count_nonzero(initial_kind != FLUID)),
         info=dict(stepper.setup.info),
+    )
+
+
+def simulate_static(
+    config: RunConfig, setup: Setup, on_snapshot: Callable[[Snapshot], None] | None = None
+) -> RunResult:
+    """A static scene: its ``solve`` once, no time loop. The result has steps = 0, an empty
+    time series (with its columns) and one snapshot, the solution at t = 0, labelled final."""
+    start = time.perf_counter()
+    reason = detail = metrics_error = None
+    metrics: dict = {}
+    timer = StageTimer()
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore", RuntimeWarning)
+            timer.start()
+            metrics = dict(setup.solve(timer))
+    except SimulationFailure as failure:
+        reason, detail = failure.reason, failure.detail
+    except NUMERICAL_ERRORS as exc:
+        reason, detail = "numerical_error", f"{type(exc).__name__}: {exc}"
+    if reason is not None:
+        metrics_error = "the static solve failed"
+    wall_time = time.perf_counter() - start
+    snapshot = Snapshot.of(0.0, setup.particles, "final")
+    if on_snapshot is not None:
+        on_snapshot(snapshot)
+    kind = setup.particles.kind
+    return RunResult(
+        config=config, status="ok" if reason is None else f"failed: {reason}: {detail}",
+        reason=reason, detail=detail, timeseries=records_to_frame([]),
+        particles=setup.particles, snapshots=[snapshot], metrics=metrics,
+        metrics_error=metrics_error, stage_seconds=dict(timer.seconds), steps=0,
+        t_reached=0.0, wall_time_s=wall_time,
+        n_fluid=int(np.count_nonzero(kind == FLUID)),
+        n_solid=int(np.count_nonzero(kind != FLUID)), info=dict(setup.info),
     )
 
 
@@ -184,4 +224,7 @@ def run(
     return result
 
 
-__all__ = ["OutputExistsError", "RunResult", "build_stepper", "run", "scene_metrics", "simulate"]
+__all__ = [
+    "OutputExistsError", "RunResult", "build_stepper", "run", "scene_metrics", "simulate",
+    "simulate_static",
+]

@@ -20,11 +20,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .approximation import Calibration, KernelMPS
+from .approximation import Calibration
 from .collision import collide
 from .errors import SimulationFailure
-from .laplacian import merge_rows
-from .neighbors import find_neighbors
+from .laplacian import pressure_stencil
+from .neighbors import find_neighbors, wrap
 from .particles import FLUID, ParticleSet
 from .pressure import assemble
 from .scenes.base import Setup
@@ -91,7 +91,6 @@ class Stepper:
         self.timer = StageTimer()
         self.n_removed = 0
         self._masks()
-        self.row_kernel = KernelMPS()
         self.fallback_total = 0
 
     def _masks(self) -> None:
@@ -135,15 +134,14 @@ class Stepper:
         surface = self.free_surface.detect(n_star, self.n0, pairs.counts, self.lattice_count)
         # IV
         cloud = pairs.subset(self.carriers[pairs.j] & self.has_row[pairs.i])
-        ops = self.approximation.operators(cloud, self.l0)
+        ops, stencil, kernel_rows = pressure_stencil(
+            self.approximation, self.laplacian, cloud, self.l0, self.lattice_count,
+            self.kernel_rows,
+        )
         source = self.source.rhs(n_star, self.n0, ops, u_star, dt)
-        kernel_rows = None
-        if self.approximation.name != "kernel":
-            kernel_rows = self.laplacian.kernel_rows(cloud, self.lattice_count, self.kernel_rows)
-        stencil = self.laplacian.stencil(ops, self.l0)
-        if kernel_rows is not None:
-            kernel = self.laplacian.stencil(self.row_kernel.operators(cloud, self.l0), self.l0)
-            stencil = merge_rows(stencil, kernel, kernel_rows)
+        if self.setup.pinned is not None:
+            # No free surface (periodic scenes): the pinned particle fixes p's constant.
+            surface = surface | self.setup.pinned
         rows = self.walls.laplacian_rows(ps, surface)
         poor = ~ops.valid if kernel_rows is None else (~ops.valid | kernel_rows)
         n_fallback = int(np.count_nonzero(rows & poor & fluid))
@@ -166,7 +164,11 @@ class Stepper:
         ps.position[fluid] += dt * velocity[fluid]
         ps.velocity = velocity
         ps.pressure = p
-        collide(ps, self.l0, dt, cfg.collision_distance, cfg.collision_restitution)
+        collide(
+            ps, self.l0, dt, cfg.collision_distance, cfg.collision_restitution, self.setup.box
+        )
+        if self.setup.box is not None:
+            ps.position[fluid] = wrap(ps.position[fluid], self.setup.box)
         self.t += dt
         self.fallback_total += n_fallback
         fluid_pairs = fluid[pairs.j]
@@ -232,6 +234,8 @@ class Stepper:
             ps.position[keep], ps.velocity[keep], ps.kind[keep], ps.layer[keep], ps.pressure[keep]
         )
         self.setup.particles = self.ps
+        if self.setup.pinned is not None:
+            self.setup.pinned = self.setup.pinned[keep]
         self.n_removed += len(indices)
         self._masks()
 

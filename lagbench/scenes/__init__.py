@@ -7,5 +7,6 @@ parts of the method the scene needs (gravity, walls, free surface, periodic box)
 from .base import SCENES, Setup
 from .dam_break import DamBreak
 from .hydrostatic import HydrostaticTank
+from .poisson_mms import PoissonMMS
 
-__all__ = ["SCENES", "DamBreak", "HydrostaticTank", "Setup"]
+__all__ = ["SCENES", "DamBreak", "HydrostaticTank", "PoissonMMS", "Setup"]

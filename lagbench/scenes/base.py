@@ -31,4 +31,11 @@ class Setup:
     """Per-step observables, from the particles and each one's fluid-neighbour count."""
     metrics: Callable[..., dict[str, float]] | None = None
     """Scene metrics from the time series (a pandas DataFrame) and the final particles."""
+    pinned: np.ndarray | None = None
+    """Particles held at p = 0 besides the free surface (a boolean mask): a scene with no
+    free surface pins one to fix the constant of its pressure explicitly."""
+    solve: Callable[..., dict[str, float]] | None = None
+    """A static scene's whole computation, with no time loop: ``solve(timer)`` fills
+    ``particles`` (their pressure) and returns the metrics, timing its stages on the
+    stepper's StageTimer. A Setup with a solve is never stepped (simulation.simulate_static)."""
     info: dict = field(default_factory=dict)
