@@ -6,7 +6,8 @@ parts of the method the scene needs (gravity, walls, free surface, periodic box)
 
 from .base import SCENES, Setup
 from .dam_break import DamBreak
+from .elliptical_drop import EllipticalDrop
 from .hydrostatic import HydrostaticTank
 from .poisson_mms import PoissonMMS
 
-__all__ = ["SCENES", "DamBreak", "HydrostaticTank", "PoissonMMS", "Setup"]
+__all__ = ["SCENES", "DamBreak", "EllipticalDrop", "HydrostaticTank", "PoissonMMS", "Setup"]
