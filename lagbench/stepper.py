@@ -140,7 +140,11 @@ class Stepper:
         )
         source = self.source.rhs(n_star, self.n0, ops, u_star, dt)
         if self.setup.pinned is not None:
-            # No free surface (periodic scenes): the pinned particle fixes p's constant.
+            # No free surface (periodic scenes): K p = b is singular, with the constants in
+            # its null space. The pinned particle fixes p's constant; b loses its mean so that
+            # the pin's dropped equation does not turn b's incompatible part into a point
+            # source there (exact for a symmetric K, whose left null vector is 1 too).
+            source = source - source[fluid].mean()
             surface = surface | self.setup.pinned
         rows = self.walls.laplacian_rows(ps, surface)
         poor = ~ops.valid if kernel_rows is None else (~ops.valid | kernel_rows)

@@ -9,5 +9,6 @@ from .dam_break import DamBreak
 from .elliptical_drop import EllipticalDrop
 from .hydrostatic import HydrostaticTank
 from .poisson_mms import PoissonMMS
+from .taylor_green import TaylorGreen
 
-__all__ = ["SCENES", "DamBreak", "EllipticalDrop", "HydrostaticTank", "PoissonMMS", "Setup"]
+__all__ = ["SCENES", "DamBreak", "EllipticalDrop", "HydrostaticTank", "PoissonMMS", "Setup", "TaylorGreen"]

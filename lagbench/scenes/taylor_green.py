@@ -1,0 +1,114 @@
+"""Inviscid Taylor-Green vortex on the periodic unit square: a steady solution of Euler's
+equations (Taylor & Green 1937), the standard test of a particle method's pressure
+gradient with no free surface and no walls:
+
+    u = -U cos(2 pi x) sin(2 pi y),   v = U sin(2 pi x) cos(2 pi y),
+    p = -(rho U^2 / 4) (cos(4 pi x) + cos(4 pi y)).
+
+The particles move along the closed streamlines while the Eulerian field stays put, so the
+exact velocity of a particle is the field at its current position. Particles start on the
+nodes ((i + 1/2) l0, (j + 1/2) l0) of the box [0, 1)^2; neighbours are found with the
+periodic search of neighbors.py (minimum-image displacements, positions wrapped each step).
+
+No free surface (``free_surface=none``): the pressure is fixed only up to a constant, and
+the scene fixes it by pinning one particle, the one starting nearest (1/8, 1/8), where
+p = 0, to p = 0 (``Setup.pinned``: a Dirichlet row, as a free-surface particle gets).
+Errors are taken about the mean, so the choice of pinned particle does not enter them.
+
+Observables per step and metrics at t_end (over all particles, exact fields at the particle
+positions):
+``velocity_error_l2`` = ||u - u_exact|| / ||u_exact||; ``pressure_error_l2`` =
+||(p - mean p) - (p_exact - mean p_exact)|| / ||p_exact - mean p_exact||;
+``t_disorder``: the first time the velocity error exceeds ``disorder_threshold``
+(NaN if it never does within the run): the time until particle disorder spoils the vortex.
+
+Run defaults: g = 0; ``free_surface=none``; ``pressure=incompressible:clip_negative=false``
+(the pressure has both signs about its gauge, and alpha = 1e-6 1/Pa times p ~ 250 Pa would
+be as large as the Laplacian term); dt_max = 0.01 s so that the Courant number sets the step
+(dt = C l0 / U, proportional to l0, as the order study needs); l0 = 1/32; t_end = 0.1 s;
+``source=mixed:gamma=0`` (b = -dt div u*): with the density source the pressure swings
+between steps (p_max 400 -> 1,500 -> 870 Pa at l0 = 1/32) and the run blows up by
+t = 0.03-0.1 s at l0 = 1/16-1/64, because the shearing lattice changes the number density
+by more than the physical O(dt^2) source; ``gradient=mls``: the consistent gradient
+(at t = 0.1 s the velocity error is 0.076 with it and 0.118 with the MPS gradient, l0 = 1/32).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..particles import FLUID, ParticleSet, lattice
+from .base import SCENES, Setup
+
+
+def vortex_velocity(x: np.ndarray, U: float) -> np.ndarray:
+    a, b = 2 * np.pi * x[:, 0], 2 * np.pi * x[:, 1]
+    return np.stack([-U * np.cos(a) * np.sin(b), U * np.sin(a) * np.cos(b)], axis=1)
+
+
+def vortex_pressure(x: np.ndarray, U: float, rho: float) -> np.ndarray:
+    return -(rho * U**2 / 4) * (np.cos(4 * np.pi * x[:, 0]) + np.cos(4 * np.pi * x[:, 1]))
+
+
+def vortex_errors(ps: ParticleSet, U: float, rho: float) -> dict[str, float]:
+    u_exact = vortex_velocity(ps.position, U)
+    p_exact = vortex_pressure(ps.position, U, rho)
+    p_exact = p_exact - p_exact.mean()
+    p = ps.pressure - ps.pressure.mean()
+    return {
+        "velocity_error_l2": float(
+            np.linalg.norm(ps.velocity - u_exact) / np.linalg.norm(u_exact)
+        ),
+        "pressure_error_l2": float(np.linalg.norm(p - p_exact) / np.linalg.norm(p_exact)),
+    }
+
+
+@SCENES.register("taylor_green")
+@dataclass(frozen=True)
+class TaylorGreen:
+    velocity: float = 1.0
+    """U (m/s)."""
+    disorder_threshold: float = 0.1
+    """The velocity error (relative L2) that counts as spoilt, for ``t_disorder``."""
+
+    run_defaults = {
+        "t_end": 0.1, "g": 0.0, "l0": 1 / 32, "dt_max": 0.01, "free_surface": "none",
+        "pressure": "incompressible:clip_negative=false", "source": "mixed:gamma=0",
+        "gradient": "mls",
+    }
+
+    def build(self, config) -> Setup:
+        count = int(round(1.0 / config.l0))
+        if abs(count * config.l0 - 1.0) > 1e-9 or count < 8:
+            raise ConfigError(f"taylor_green needs l0 = 1/N with N >= 8, got l0 = {config.l0}")
+        U, rho = self.velocity, config.rho
+        ps = ParticleSet.block(lattice((count, count), config.l0, (config.l0 / 2,) * 2), FLUID)
+        ps.velocity = vortex_velocity(ps.position, U)
+        ps.pressure = vortex_pressure(ps.position, U, rho)
+        pinned = np.zeros(ps.n, dtype=bool)
+        pinned[np.argmin(((ps.position - 0.125) ** 2).sum(axis=1))] = True
+
+        def observe(particles, fluid_neighbours):
+            return vortex_errors(particles, U, rho)
+
+        def metrics(series, particles):
+            spoilt = series["t"][series["velocity_error_l2"] > self.disorder_threshold]
+            return {
+                **vortex_errors(particles, U, rho),
+                "t_disorder": float(spoilt.iloc[0]) if len(spoilt) else float("nan"),
+            }
+
+        return Setup(
+            particles=ps,
+            gravity=np.zeros(2),
+            pressure_scale=rho * U**2 / 2,
+            fluid_lower=np.full(2, -np.inf),
+            fluid_upper=np.full(2, np.inf),
+            box=np.ones(2),
+            observe=observe,
+            metrics=metrics,
+            pinned=pinned,
+        )
