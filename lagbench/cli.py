@@ -1,4 +1,4 @@
-"""The ``lagbench`` command line: ``lagbench run SCENE`` and ``lagbench list``.
+"""The ``lagbench`` command line: ``lagbench run SCENE``, ``lagbench list``, ``lagbench orders``.
 
 Every bad input is reported as one line, ``lagbench: error: <message>``, with exit status 2
 and no traceback. A simulation that fails numerically is not an input error: its results
@@ -22,6 +22,8 @@ from .errors import ConfigError, LagbenchError
 from .output.folder import SUMMARY, RunFolder
 from .scenes import SCENES
 from .simulation import RunResult, run
+from .verification.orders import add_arguments as add_order_arguments
+from .verification.orders import run_orders
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -95,6 +97,14 @@ def build_parser() -> argparse.ArgumentParser:
         description="List the scenes, run parameters and strategies with their defaults.",
     )
     list_parser.set_defaults(handler=_list)
+
+    orders_parser = commands.add_parser(
+        "orders", help="observed orders of the pressure operators (poisson_mms)",
+        description="Observed orders (least-squares slope of log error vs log l0) of every "
+        "approximation x laplacian pair on poisson_mms, on a lattice and a jittered cloud.",
+    )
+    add_order_arguments(orders_parser)
+    orders_parser.set_defaults(handler=run_orders)
     return parser
 
 

@@ -70,7 +70,9 @@ def test_summary_keys_and_types(hydrostatic):
     assert params["scene_params"]["probe_rows"] == 3
     assert set(summary["stage_seconds"]) == set(STAGES)
     assert all(v >= 0 for v in summary["stage_seconds"].values())
-    assert {"bottom_pressure", "max_drift_l0"} <= set(summary["metrics"])
+    assert {"bottom_pressure", "max_drift_l0", "pressure_error_l2"} <= set(summary["metrics"])
+    # Measured 0.234 at t = 0.06 s (kernel, l0 = 0.0146): the column settles from p = 0.
+    assert 0.0 < summary["metrics"]["pressure_error_l2"] < 0.3
     assert all(v is None or isinstance(v, float) for v in summary["metrics"].values())
     assert {"python", "numpy", "scipy", "pyamg", "lagbench"} <= set(summary["versions"])
     assert isinstance(summary["machine"]["cpu_count"], int)

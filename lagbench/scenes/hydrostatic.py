@@ -7,7 +7,10 @@ whether a wall model is right. Metrics:
 ``bottom_pressure``: the pressure at the floor face, from a least-squares line p(y)
 through the fluid particles of the lowest ``probe_rows`` rows, time-averaged over the last
 ``average_over`` seconds; ``bottom_pressure_exact`` = rho g H; ``max_drift``: the largest
-displacement of a fluid particle from where it started, in units of l0.
+displacement of a fluid particle from where it started, in units of l0;
+``pressure_error_l2`` = ||p - rho g (H - y)|| / ||rho g (H - y)|| over all fluid particles at
+the end of the run (not time-averaged), y measured from the floor face and H the column
+height, so a particle of the free-surface row (held at p = 0 at y = H - l0/2) counts too.
 """
 
 from __future__ import annotations
@@ -67,7 +70,7 @@ class HydrostaticTank:
                 "bottom_pressure_exact": exact,
                 "bottom_pressure_rel_error": float(late["bottom_pressure"].mean() / exact - 1),
                 "max_drift_l0": float(series["max_drift_l0"].max()),
-                "pressure_l2_rel_error": float(
+                "pressure_error_l2": float(
                     np.linalg.norm(p - p_exact) / np.linalg.norm(p_exact)
                 ),
             }

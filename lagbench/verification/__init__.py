@@ -1,0 +1,1 @@
+"""Verification: observed orders of the operators against manufactured solutions."""

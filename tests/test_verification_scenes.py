@@ -1,0 +1,133 @@
+"""Verification scenes against their exact solutions: poisson_mms (static), elliptical_drop,
+taylor_green (periodic). The hydrostatic tank's pressure_error_l2 is checked in
+test_outputs.py, on the run it already makes.
+
+Tolerances are set a little above values measured at the commit that added these tests
+(quoted beside each), so that a change of method shows and round-off does not.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import lagbench.simulation as simulation
+from lagbench.config import build_config
+from lagbench.free_surface import FREE_SURFACE
+from lagbench.neighbors import find_neighbors, wrap
+from lagbench.scenes.elliptical_drop import exact_axes
+from lagbench.simulation import simulate
+from lagbench.verification.orders import observed_order, order_study
+
+
+def test_poisson_mms_is_static_and_accurate(monkeypatch):
+    def no_time_loop(*args, **kwargs):
+        raise AssertionError("a static scene entered the time loop")
+
+    monkeypatch.setattr(simulation, "run_steps", no_time_loop)
+    result = simulate(build_config("poisson_mms", {"l0": 1 / 16}))
+    assert result.ok, result.status
+    assert result.steps == 0 and result.t_reached == 0.0 and result.timeseries.empty
+    m = result.metrics
+    # Measured: error_l2 0.0218, error_max 0.0257, grad_error_l2 0.0168 (mls2, lattice).
+    assert m["error_l2"] < 0.025 and m["error_max"] < 0.03 and m["grad_error_l2"] < 0.02
+    assert m["n_kernel_rows"] == 0
+
+
+def test_poisson_mms_order_on_a_lattice_coarse():
+    # Measured slope 2.06 between 1/l0 = 16 and 32.
+    study = order_study("mls2", "collocation", 0.0, (16, 32))
+    assert study.order() >= 1.8
+
+
+def test_observed_order_is_the_least_squares_slope():
+    l0 = np.array([0.1, 0.05, 0.025, 0.0125])
+    assert observed_order(l0, 3.0 * l0**2) == pytest.approx(2.0)
+    assert observed_order(l0, 1.0 / l0) == pytest.approx(-1.0)
+
+
+@pytest.mark.slow
+def test_observed_orders_on_poisson_mms():
+    """The orders table of the README (1/l0 = 16, 32, 64, 128)."""
+    lattice = order_study("mls2", "collocation", 0.0)
+    assert lattice.order() >= 1.8
+    # Collocation itself converges on jittered clouds...
+    pure = order_study("mls2", "collocation:kernel_below=0", 0.2)
+    assert pure.order() >= 1.0
+    # ...but the default hands rows with sparse clouds (< 0.85 of a lattice cloud) to the
+    # MPS kernel, whose rows are inconsistent there: the default does not converge.
+    default = order_study("mls2", "collocation", 0.2)
+    assert default.order() < 0.5
+    # The kernel Laplacian: second order on a lattice; on a jittered cloud its consistency
+    # error grows like 1/l0 and the gradient of its solution does not converge, while the
+    # solution itself (a symmetric M-matrix) converges at about first order.
+    assert order_study("kernel", "collocation", 0.0).order() >= 1.8
+    kernel = order_study("kernel", "collocation", 0.2)
+    assert kernel.order("laplacian_error_l2") < -0.5
+    assert kernel.order("grad_error_l2") < 0.3
+    assert 0.7 <= kernel.order("error_l2") <= 1.4
+
+
+def test_elliptical_drop_exact_semi_axis():
+    A, a = exact_axes(0.0076)
+    assert 1 / a == pytest.approx(1.9445, abs=5e-5)
+    assert A == pytest.approx(70.31, abs=0.01)
+
+
+def test_elliptical_drop_coarse():
+    result = simulate(build_config("elliptical_drop", {"l0": 0.1}))
+    assert result.ok, result.status
+    m = result.metrics
+    # Measured at l0 = 0.1 m (316 particles): -0.64 %, centre pressure -8.9 %.
+    assert abs(m["semi_major_axis_rel_error"]) < 0.01
+    assert abs(m["centre_pressure_rel_error"]) < 0.15
+
+
+@pytest.mark.slow
+def test_elliptical_drop_default_within_one_percent():
+    result = simulate(build_config("elliptical_drop"))
+    assert result.ok, result.status
+    m = result.metrics
+    assert m["semi_major_axis_exact"] == pytest.approx(1.9445, abs=1e-4)
+    # Measured: 1.9383 m (-0.32 %).
+    assert abs(m["semi_major_axis"] / 1.9445 - 1) < 0.01
+
+
+def taylor_green(n: int, t_end: float = 0.02):
+    return simulate(build_config("taylor_green", {"l0": 1 / n, "t_end": t_end}))
+
+
+def test_taylor_green_coarse_velocity_converges():
+    coarse, fine = taylor_green(16), taylor_green(32)
+    assert coarse.ok and fine.ok, (coarse.status, fine.status)
+    errors = [r.metrics["velocity_error_l2"] for r in (coarse, fine)]
+    # Measured at t = 0.02 s: 0.0053 and 0.0014.
+    assert errors[1] < 0.002
+    assert observed_order([1 / 16, 1 / 32], errors) >= 1.0
+    ps = fine.particles
+    assert np.all((ps.position >= 0.0) & (ps.position < 1.0))  # wrapped into the box
+    pinned = np.argmin(((fine.snapshots[0].position - 0.125) ** 2).sum(axis=1))
+    assert ps.pressure[pinned] == 0.0
+
+
+@pytest.mark.slow
+def test_taylor_green_velocity_order_at_a_short_time():
+    errors = [taylor_green(n).metrics["velocity_error_l2"] for n in (16, 32, 64, 128)]
+    # Measured: 0.0053, 0.0014, 0.00085, 0.00053; slope 1.07.
+    assert observed_order([1 / n for n in (16, 32, 64, 128)], errors) >= 1.0
+
+
+def test_periodic_neighbours_use_the_minimum_image_and_positions_wrap():
+    box = np.ones(2)
+    position = np.array([[0.01, 0.5], [0.99, 0.5], [1.0 - 1e-17, 0.2], [-1e-18, 0.3]])
+    pairs = find_neighbors(position, 0.05, box)
+    first = pairs.i == 0
+    assert list(pairs.j[first]) == [1]
+    assert pairs.rij[first][0] == pytest.approx([-0.02, 0.0])
+    wrapped = wrap(position, box)
+    assert np.all((wrapped >= 0.0) & (wrapped < 1.0))
+
+
+def test_no_free_surface_flags_nothing():
+    detect = FREE_SURFACE.resolve("none").detect
+    assert not detect(np.zeros(5), 1.0, np.zeros(5), 12).any()
