@@ -136,3 +136,36 @@ def test_help_documents_the_exit_statuses(capsys):
     assert main(["run", "--help"]) == 0
     text = capsys.readouterr().out
     assert "exit status" in text and "1    the simulation failed" in text
+
+
+VERIFICATION_RUNS = {
+    "poisson_mms": ["--set", "l0=0.0625"],
+    "elliptical_drop": ["--set", "l0=0.1", "--set", "t_end=0.002"],
+    "taylor_green": ["--set", "l0=0.0625", "--set", "t_end=0.02"],
+}
+
+
+@pytest.mark.parametrize("scene", sorted(VERIFICATION_RUNS))
+def test_verification_scenes_run_from_the_command_line(scene, tmp_path):
+    out = tmp_path / scene
+    assert main(["run", scene, "--quiet", "--out", str(out), *VERIFICATION_RUNS[scene]]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "ok" and summary["metrics_error"] is None
+    error = {"poisson_mms": "error_l2", "elliptical_drop": "semi_major_axis_rel_error",
+             "taylor_green": "velocity_error_l2"}[scene]
+    assert abs(summary["metrics"][error]) < 0.05
+    if scene == "poisson_mms":
+        # Static: no time loop, and the outputs say so.
+        assert summary["steps"] == 0 and summary["t_end"] == 0.0
+        assert (out / "timeseries.csv").read_text().startswith("step,t,dt")
+        assert (out / "particles.pvd").exists()
+
+
+def test_orders_command_prints_the_table(capsys):
+    argv = ["orders", "--approximation", "mls2", "--laplacian", "collocation",
+            "--jitter", "0", "--resolutions", "8,16"]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "| mls2 | collocation | 0 |" in text
+    order = float(text.strip().splitlines()[-1].split("|")[4])
+    assert order > 1.5

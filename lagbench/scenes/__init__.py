@@ -11,4 +11,7 @@ from .hydrostatic import HydrostaticTank
 from .poisson_mms import PoissonMMS
 from .taylor_green import TaylorGreen
 
-__all__ = ["SCENES", "DamBreak", "EllipticalDrop", "HydrostaticTank", "PoissonMMS", "Setup", "TaylorGreen"]
+__all__ = [
+    "SCENES", "DamBreak", "EllipticalDrop", "HydrostaticTank", "PoissonMMS", "Setup",
+    "TaylorGreen",
+]
