@@ -86,8 +86,13 @@ def assemble(
     rho: float,
     alpha: float,
     l0: float,
+    zero_mean: bool = False,
 ) -> PressureSystem:
-    """K p = b over the particles with a Laplacian row or a wall-model row."""
+    """K p = b over the particles with a Laplacian row or a wall-model row.
+
+    ``zero_mean``: there is no Dirichlet particle (a periodic flow with no free surface), so
+    K is singular with the constants in its null space; the system is bordered to fix the
+    constant (see :func:`with_zero_mean`)."""
     n = stencil.n
     in_system = laplacian_rows.copy()
     if extra is not None:
@@ -121,7 +126,30 @@ def assemble(
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
         shape=(len(unknowns), len(unknowns)),
     )
+    if zero_mean:
+        return with_zero_mean(PressureSystem(matrix, rhs, unknowns))
     return _without_floating_islands(PressureSystem(matrix, rhs, unknowns), alpha)
+
+
+def with_zero_mean(system: PressureSystem) -> PressureSystem:
+    """The bordered system [[K, s 1], [s e_0^T, 0]] [p; lam] = [b; 0] for a K whose null
+    space is the constants (no Dirichlet particle).
+
+    The row p_0 = 0 fixes the constant (the caller then shifts p to zero mean), and the
+    multiplier lam adds one uniform source s lam that absorbs the part of b that K cannot
+    reach (b's component along K's left null vector, which is not the constant vector for a
+    non-symmetric collocation K). Pinning one particle without the multiplier puts that
+    defect into a point source at the pin, which grew without bound in the periodic
+    Taylor-Green vortex (measured: p 530 -> 20,500 Pa at the pin by t = 0.16 s, l0 = 1/32).
+    The border row is sparse on purpose: a dense row sum_i p_i = 0 made SuperLU 6x slower
+    (6.5 s against 0.9 s at 16,384 unknowns). ``s``, the mean |diagonal|, keeps the border
+    the size of the rows. The solution has len(unknowns) + 1 entries, the last one lam."""
+    n = len(system.rhs)
+    s = float(np.abs(system.matrix.diagonal()).mean()) if n else 1.0
+    column = sp.csr_matrix(np.full((n, 1), s))
+    row = sp.csr_matrix(([s], ([0], [0])), shape=(1, n))
+    matrix = sp.bmat([[system.matrix, column], [row, None]], format="csr")
+    return PressureSystem(matrix, np.append(system.rhs, 0.0), system.unknowns)
 
 
 def _without_floating_islands(system: PressureSystem, alpha: float) -> PressureSystem:

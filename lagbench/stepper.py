@@ -139,25 +139,22 @@ class Stepper:
             self.kernel_rows,
         )
         source = self.source.rhs(n_star, self.n0, ops, u_star, dt)
-        if self.setup.pinned is not None:
-            # No free surface (periodic scenes): K p = b is singular, with the constants in
-            # its null space. The pinned particle fixes p's constant; b loses its mean so that
-            # the pin's dropped equation does not turn b's incompatible part into a point
-            # source there (exact for a symmetric K, whose left null vector is 1 too).
-            source = source - source[fluid].mean()
-            surface = surface | self.setup.pinned
         rows = self.walls.laplacian_rows(ps, surface)
         poor = ~ops.valid if kernel_rows is None else (~ops.valid | kernel_rows)
         n_fallback = int(np.count_nonzero(rows & poor & fluid))
         extra = self.walls.extra_rows(ps, pairs, cfg.rho, self.setup.gravity)
         system = assemble(
-            stencil, rows, extra, source, dt, cfg.rho, self.pressure_eq.compressibility, self.l0
+            stencil, rows, extra, source, dt, cfg.rho, self.pressure_eq.compressibility, self.l0,
+            zero_mean=self.setup.zero_mean_pressure,
         )
         timer.lap("assembly")
         p_unknown, info = self.solver.solve(system.matrix, system.rhs)
         timer.lap("solve")
         p = np.zeros(ps.n)
-        p[system.unknowns] = p_unknown
+        # A zero-mean system has one more entry, its multiplier (pressure.with_zero_mean).
+        p[system.unknowns] = p_unknown[: len(system.unknowns)]
+        if self.setup.zero_mean_pressure:
+            p[system.unknowns] -= p[system.unknowns].mean()
         if self.pressure_eq.clip_negative:
             # Koshizuka & Oka (1996): a liquid that cannot sustain tension.
             np.maximum(p, 0.0, out=p)
@@ -238,8 +235,6 @@ class Stepper:
             ps.position[keep], ps.velocity[keep], ps.kind[keep], ps.layer[keep], ps.pressure[keep]
         )
         self.setup.particles = self.ps
-        if self.setup.pinned is not None:
-            self.setup.pinned = self.setup.pinned[keep]
         self.n_removed += len(indices)
         self._masks()
 

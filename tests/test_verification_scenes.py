@@ -106,8 +106,7 @@ def test_taylor_green_coarse_velocity_converges():
     assert observed_order([1 / 16, 1 / 32], errors) >= 1.0
     ps = fine.particles
     assert np.all((ps.position >= 0.0) & (ps.position < 1.0))  # wrapped into the box
-    pinned = np.argmin(((fine.snapshots[0].position - 0.125) ** 2).sum(axis=1))
-    assert ps.pressure[pinned] == 0.0
+    assert abs(ps.pressure.mean()) < 1e-9 * np.abs(ps.pressure).max()  # sum p = 0
 
 
 @pytest.mark.slow

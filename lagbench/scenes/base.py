@@ -31,9 +31,9 @@ class Setup:
     """Per-step observables, from the particles and each one's fluid-neighbour count."""
     metrics: Callable[..., dict[str, float]] | None = None
     """Scene metrics from the time series (a pandas DataFrame) and the final particles."""
-    pinned: np.ndarray | None = None
-    """Particles held at p = 0 besides the free surface (a boolean mask): a scene with no
-    free surface pins one to fix the constant of its pressure explicitly."""
+    zero_mean_pressure: bool = False
+    """No free surface: the pressure's constant is fixed explicitly, p shifted to zero mean
+    after a bordered solve (pressure.with_zero_mean)."""
     solve: Callable[..., dict[str, float]] | None = None
     """A static scene's whole computation, with no time loop: ``solve(timer)`` fills
     ``particles`` (their pressure) and returns the metrics, timing its stages on the

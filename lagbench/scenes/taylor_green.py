@@ -11,9 +11,12 @@ nodes ((i + 1/2) l0, (j + 1/2) l0) of the box [0, 1)^2; neighbours are found wit
 periodic search of neighbors.py (minimum-image displacements, positions wrapped each step).
 
 No free surface (``free_surface=none``): the pressure is fixed only up to a constant, and
-the scene fixes it by pinning one particle, the one starting nearest (1/8, 1/8), where
-p = 0, to p = 0 (``Setup.pinned``: a Dirichlet row, as a free-surface particle gets).
-Errors are taken about the mean, so the choice of pinned particle does not enter them.
+the scene fixes it explicitly (``Setup.zero_mean_pressure``): the pressure system is bordered
+by the row p_0 = 0 and a uniform multiplier source (pressure.with_zero_mean), and p is then
+shifted to zero mean, as the exact p has over the square. Pinning one particle to p = 0
+without the multiplier was tried first and rejected: with the non-symmetric collocation
+matrix the pin's dropped equation becomes a point source that grew to p = 20 kPa at the pin
+by t = 0.16 s (l0 = 1/32, radius 3.1). Errors are taken about the mean all the same.
 
 Observables per step and metrics at t_end (over all particles, exact fields at the particle
 positions):
@@ -30,7 +33,17 @@ be as large as the Laplacian term); dt_max = 0.01 s so that the Courant number s
 between steps (p_max 400 -> 1,500 -> 870 Pa at l0 = 1/32) and the run blows up by
 t = 0.03-0.1 s at l0 = 1/16-1/64, because the shearing lattice changes the number density
 by more than the physical O(dt^2) source; ``gradient=mls``: the consistent gradient
-(at t = 0.1 s the velocity error is 0.076 with it and 0.118 with the MPS gradient, l0 = 1/32).
+(at t = 0.1 s the velocity error is 0.076 with it and 0.118 with the MPS gradient, l0 = 1/32);
+``collision_distance = 0``: the flow squeezes the lattice at its hyperbolic stagnation points
+by exp(-2 pi U t), so neighbours come within 0.8 l0 at t = ln(1.25) / (2 pi U) = 0.036 s by
+design; with collisions on, the velocity error jumped 5-10 fold at t = 0.035-0.04 s at every
+l0 from 1/16 to 1/64.
+
+What ends the run (measured, l0 = 1/16-1/64): the same stretching. Along the other axis the
+spacing grows as l0 exp(2 pi U t); once it exceeds the radius, a cloud has no neighbours left
+along that axis, the quadratic fit degenerates and the pressure blows up, at
+t ~ ln(radius / l0) / (2 pi U): 0.118 s for radius 2.1 (measured blow-up 0.116-0.133 s),
+0.180 s for radius 3.1 (measured 0.19 s at l0 = 1/32), whatever l0.
 """
 
 from __future__ import annotations
@@ -77,7 +90,7 @@ class TaylorGreen:
     run_defaults = {
         "t_end": 0.1, "g": 0.0, "l0": 1 / 32, "dt_max": 0.01, "free_surface": "none",
         "pressure": "incompressible:clip_negative=false", "source": "mixed:gamma=0",
-        "gradient": "mls",
+        "gradient": "mls", "collision_distance": 0.0,
     }
 
     def build(self, config) -> Setup:
@@ -88,8 +101,6 @@ class TaylorGreen:
         ps = ParticleSet.block(lattice((count, count), config.l0, (config.l0 / 2,) * 2), FLUID)
         ps.velocity = vortex_velocity(ps.position, U)
         ps.pressure = vortex_pressure(ps.position, U, rho)
-        pinned = np.zeros(ps.n, dtype=bool)
-        pinned[np.argmin(((ps.position - 0.125) ** 2).sum(axis=1))] = True
 
         def observe(particles, fluid_neighbours):
             return vortex_errors(particles, U, rho)
@@ -110,5 +121,5 @@ class TaylorGreen:
             box=np.ones(2),
             observe=observe,
             metrics=metrics,
-            pinned=pinned,
+            zero_mean_pressure=True,
         )
