@@ -30,10 +30,10 @@ Run defaults: g = 0; ``free_surface=none``; ``pressure=incompressible:clip_negat
 be as large as the Laplacian term); dt_max = 0.01 s so that the Courant number sets the step
 (dt = C l0 / U, proportional to l0, as the order study needs); l0 = 1/32; t_end = 0.1 s;
 ``source=mixed:gamma=0`` (b = -dt div u*): with the density source the pressure swings
-between steps (p_max 400 -> 1,500 -> 870 Pa at l0 = 1/32) and the run blows up by
-t = 0.03-0.1 s at l0 = 1/16-1/64, because the shearing lattice changes the number density
-by more than the physical O(dt^2) source; ``gradient=mls``: the consistent gradient
-(at t = 0.1 s the velocity error is 0.076 with it and 0.118 with the MPS gradient, l0 = 1/32);
+between steps and the run blows up at t = 0.097 s (l0 = 1/32; the shearing lattice changes
+the number density by more than the physical O(dt^2) source of a step);
+``gradient=mls``, the consistent gradient: at t = 0.1 s, l0 = 1/32, the velocity error is
+0.0090 with it and 0.086 with the MPS gradient;
 ``collision_distance = 0``: the flow squeezes the lattice at its hyperbolic stagnation points
 by exp(-2 pi U t), so neighbours come within 0.8 l0 at t = ln(1.25) / (2 pi U) = 0.036 s by
 design; with collisions on, the velocity error jumped 5-10 fold at t = 0.035-0.04 s at every
