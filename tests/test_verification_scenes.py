@@ -101,7 +101,7 @@ def test_taylor_green_coarse_velocity_converges():
     coarse, fine = taylor_green(16), taylor_green(32)
     assert coarse.ok and fine.ok, (coarse.status, fine.status)
     errors = [r.metrics["velocity_error_l2"] for r in (coarse, fine)]
-    # Measured at t = 0.02 s: 0.0053 and 0.0014.
+    # Measured at t = 0.02 s: 0.0053 and 0.0012.
     assert errors[1] < 0.002
     assert observed_order([1 / 16, 1 / 32], errors) >= 1.0
     ps = fine.particles
@@ -112,7 +112,7 @@ def test_taylor_green_coarse_velocity_converges():
 @pytest.mark.slow
 def test_taylor_green_velocity_order_at_a_short_time():
     errors = [taylor_green(n).metrics["velocity_error_l2"] for n in (16, 32, 64, 128)]
-    # Measured: 0.0053, 0.0014, 0.00085, 0.00053; slope 1.07.
+    # Measured: 0.0053, 0.0012, 0.00063, 0.00033; slope 1.30.
     assert observed_order([1 / n for n in (16, 32, 64, 128)], errors) >= 1.0
 
 

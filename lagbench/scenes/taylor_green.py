@@ -23,7 +23,9 @@ positions):
 ``velocity_error_l2`` = ||u - u_exact|| / ||u_exact||; ``pressure_error_l2`` =
 ||(p - mean p) - (p_exact - mean p_exact)|| / ||p_exact - mean p_exact||;
 ``t_disorder``: the first time the velocity error exceeds ``disorder_threshold``
-(NaN if it never does within the run): the time until particle disorder spoils the vortex.
+(NaN if it never does within the run; when only the state that failed a step's checks
+exceeds it, the time of the last recorded step): the time until the particles spoil the
+vortex.
 
 Run defaults: g = 0; ``free_surface=none``; ``pressure=incompressible:clip_negative=false``
 (the pressure has both signs about its gauge, and alpha = 1e-6 1/Pa times p ~ 250 Pa would
@@ -106,11 +108,14 @@ class TaylorGreen:
             return vortex_errors(particles, U, rho)
 
         def metrics(series, particles):
+            errors = vortex_errors(particles, U, rho)
             spoilt = series["t"][series["velocity_error_l2"] > self.disorder_threshold]
-            return {
-                **vortex_errors(particles, U, rho),
-                "t_disorder": float(spoilt.iloc[0]) if len(spoilt) else float("nan"),
-            }
+            t_disorder = float(spoilt.iloc[0]) if len(spoilt) else float("nan")
+            if not len(spoilt) and errors["velocity_error_l2"] > self.disorder_threshold:
+                # The final state is past the threshold but not in the series: the step that
+                # failed its checks (a blow-up). It came right after the last recorded one.
+                t_disorder = float(series["t"].iloc[-1])
+            return {**errors, "t_disorder": t_disorder}
 
         return Setup(
             particles=ps,
