@@ -105,6 +105,10 @@ def pressure_stencil(
     source term and the gradient), the stencil, and the rows handed to the MPS kernel
     (``forced_kernel_rows``, for example the wall model's, plus the laplacian's own
     choice; None when no row is), so the caller can count them.
+
+    The stencil is the strong form, lap p_i. A weak-form Laplacian (Galerkin, rows
+    integrated over the particle's volume) returns its rows divided by the volume (a lumped
+    mass), and then the stepper's assembly and poisson_mms's right-hand side stay as they are.
     """
     # Imported here: approximation/kernel.py does not depend on the Laplacian family.
     from .approximation import KernelMPS

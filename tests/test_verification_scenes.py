@@ -130,3 +130,30 @@ def test_periodic_neighbours_use_the_minimum_image_and_positions_wrap():
 def test_no_free_surface_flags_nothing():
     detect = FREE_SURFACE.resolve("none").detect
     assert not detect(np.zeros(5), 1.0, np.zeros(5), 12).any()
+
+
+def test_zero_mean_system_fixes_the_constant_of_a_periodic_laplacian():
+    import scipy.sparse.linalg as spla
+
+    from lagbench.approximation import KernelMPS
+    from lagbench.laplacian import LAPLACIANS
+    from lagbench.particles import lattice
+    from lagbench.pressure import assemble
+
+    n, l0 = 12, 1 / 12
+    position = lattice((n, n), l0, (l0 / 2, l0 / 2))
+    pairs = find_neighbors(position, 2.1 * l0, np.ones(2))
+    stencil = LAPLACIANS.resolve("collocation").stencil(KernelMPS().operators(pairs, l0), l0)
+    rows = np.ones(n * n, dtype=bool)
+    b = np.random.default_rng(1).normal(size=n * n)
+    # Without a Dirichlet particle every unknown is an unanchored island: nothing is solved.
+    assert len(assemble(stencil, rows, None, b, 1.0, 1.0, 0.0, l0).unknowns) == 0
+    system = assemble(stencil, rows, None, b, 1.0, 1.0, 0.0, l0, zero_mean=True)
+    solution = spla.spsolve(system.matrix.tocsc(), system.rhs)
+    p, lam = solution[:-1], solution[-1]
+    K = system.matrix[:-1, :-1]
+    s = system.matrix[0, -1]
+    assert p[0] == pytest.approx(0.0, abs=1e-12)
+    # K p = b up to one uniform source, which is b's mean for this symmetric kernel K.
+    assert np.allclose(K @ p + s * lam, b)
+    assert s * lam == pytest.approx(b.mean())
