@@ -157,3 +157,33 @@ def test_zero_mean_system_fixes_the_constant_of_a_periodic_laplacian():
     # K p = b up to one uniform source, which is b's mean for this symmetric kernel K.
     assert np.allclose(K @ p + s * lam, b)
     assert s * lam == pytest.approx(b.mean())
+
+
+def test_poisson_mms_jittered_coarse():
+    # Measured error_l2 at 1/l0 = 16, 32: 0.0224, 0.00524 without kernel rows (slope 2.1);
+    # the default hands 19 and 49 rows to the kernel and its error falls only 0.0325 -> 0.0112.
+    pure = order_study("mls2", "collocation:kernel_below=0", 0.2, (16, 32))
+    assert pure.order() >= 1.5
+    result = simulate(build_config("poisson_mms", {"l0": 1 / 32, "jitter": 0.2}))
+    assert result.metrics["n_kernel_rows"] > 0
+    assert result.metrics["error_l2"] > 1.5 * pure.errors["error_l2"][-1]
+
+
+def test_periodic_operators_see_across_the_box():
+    """An MLS Laplacian on a periodic lattice is as accurate at the box faces as inside:
+    the clouds there are completed by the minimum image."""
+    from lagbench.approximation import QuadraticLeastSquares
+    from lagbench.laplacian import LAPLACIANS
+    from lagbench.particles import lattice
+
+    n, l0 = 32, 1 / 32
+    x = lattice((n, n), l0, (l0 / 2, l0 / 2))
+    f = np.sin(2 * np.pi * x[:, 0]) * np.cos(2 * np.pi * x[:, 1])
+    pairs = find_neighbors(x, 2.1 * l0, np.ones(2))
+    stencil = LAPLACIANS.resolve("collocation").stencil(
+        QuadraticLeastSquares().operators(pairs, l0), l0
+    )
+    error = np.abs(stencil.apply(f) + 8 * np.pi**2 * f) / (8 * np.pi**2)
+    face = np.any((x < 2 * l0) | (x > 1 - 2 * l0), axis=1)
+    assert pairs.counts.min() == pairs.counts.max() == 12
+    assert error[face].max() < 1.2 * error[~face].max() < 0.02

@@ -10,6 +10,8 @@ null where a value could not be computed), ``metrics_error`` (why the metrics ar
 null normally), ``stage_seconds`` (``neighbours``, ``assembly``, ``solve``, ``rest``),
 ``versions``, ``machine``, ``finished_at`` (UTC, ISO 8601).
 
+A static scene (poisson_mms: no time loop) has ``steps`` 0 and ``t_end`` 0.
+
 The file is strict JSON: NaN and infinities are written as null.
 """
 

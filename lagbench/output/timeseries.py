@@ -5,7 +5,9 @@ Columns: ``step`` (1-based), ``t`` (s, at the end of the step), ``dt`` (s), ``p_
 pressure solve), ``n_unknowns``, ``n_surface`` (fluid particles held at p = 0),
 ``n_fallback`` (rows whose cloud could not carry the base), then every observable of the
 scene in the order it reports them (``front_x``, ``column_height`` for the dam break;
-``bottom_pressure``, ``max_drift_l0`` for the hydrostatic tank).
+``bottom_pressure``, ``max_drift_l0`` for the hydrostatic tank; ``semi_major_axis`` for the
+elliptical drop; ``velocity_error_l2``, ``pressure_error_l2`` for the Taylor-Green vortex).
+A static scene writes the header only.
 """
 
 from __future__ import annotations
