@@ -89,6 +89,52 @@ class PointCollocation:
         return Stencil(pairs.n, pairs.i, pairs.j, offdiag, diag)
 
 
+def pressure_stencil(
+    approximation,
+    laplacian,
+    cloud: NeighborList,
+    l0: float,
+    lattice_count: int,
+    forced_kernel_rows: np.ndarray | None = None,
+    rows: np.ndarray | None = None,
+    fit_every_row: bool = False,
+    kernel_ops: Operators | None = None,
+) -> tuple[Operators, Stencil, np.ndarray | None]:
+    """The Laplacian rows of a pressure problem on ``cloud``: the one place where a
+    Laplacian strategy turns an approximation's operators into a stencil.
+
+    The time stepper and the static verification scenes (poisson_mms) both call this, so
+    what the verification measures is what the runs use. Returns the operators (for the
+    source term and the gradient), the stencil, and the rows handed to the MPS kernel
+    (``forced_kernel_rows``, for example the wall model's, plus the laplacian's own
+    choice; None when no row is), so the caller can count them.
+
+    ``rows``: the particles whose row the caller will use (None: all). The approximation is
+    fitted only on those of them that keep its row, unless ``fit_every_row`` (a source term
+    that needs the operators on every row): on the seed dam break the free surface, the
+    wall layer and the sparse clouds are about half the particles, and the least-squares
+    fit is the costliest part of a step. ``kernel_ops``: the MPS kernel operators of
+    ``cloud``, when the caller has them already.
+    """
+    # Imported here: approximation/kernel.py does not depend on the Laplacian family.
+    from .approximation import KernelMPS
+
+    if approximation.name == "kernel":
+        ops = approximation.operators(cloud, l0)
+        return ops, laplacian.stencil(ops, l0), None
+    kernel_rows = laplacian.kernel_rows(cloud, lattice_count, forced_kernel_rows)
+    fitted = np.ones(cloud.n, dtype=bool) if rows is None else rows.copy()
+    if kernel_rows is not None and not fit_every_row:
+        fitted &= ~kernel_rows
+    ops = approximation.operators(cloud.subset(fitted[cloud.i]), l0)
+    stencil = laplacian.stencil(ops, l0)
+    if kernel_rows is not None or not fitted.all():
+        kernel_ops = kernel_ops if kernel_ops is not None else KernelMPS().operators(cloud, l0)
+        use_kernel = ~fitted if kernel_rows is None else (kernel_rows | ~fitted)
+        stencil = merge_rows(stencil, laplacian.stencil(kernel_ops, l0), use_kernel)
+    return ops, stencil, kernel_rows
+
+
 def merge_rows(base: Stencil, other: Stencil, use_other: np.ndarray) -> Stencil:
     """Rows of ``other`` where ``use_other`` (per particle) is true, of ``base`` elsewhere."""
     keep_base = ~use_other[base.row]

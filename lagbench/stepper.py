@@ -23,8 +23,8 @@ import numpy as np
 from .approximation import Calibration, KernelMPS
 from .collision import collide
 from .errors import SimulationFailure
-from .laplacian import merge_rows
-from .neighbors import find_neighbors
+from .laplacian import pressure_stencil
+from .neighbors import find_neighbors, wrap
 from .particles import FLUID, ParticleSet
 from .pressure import assemble
 from .scenes.base import Setup
@@ -137,17 +137,27 @@ class Stepper:
         cloud = pairs.subset(self.carriers[pairs.j] & self.has_row[pairs.i])
         rows = self.walls.laplacian_rows(ps, surface)
         kernel_ops = self.row_kernel.operators(cloud, self.l0)
-        stencil, ops, n_fallback = self.pressure_stencil(cloud, rows, kernel_ops)
+        ops, stencil, kernel_rows = pressure_stencil(
+            self.approximation, self.laplacian, cloud, self.l0, self.lattice_count,
+            self.kernel_rows, rows=rows, fit_every_row=self.source.uses_operators,
+            kernel_ops=kernel_ops,
+        )
         source = self.source.rhs(n_star, self.n0, ops, u_star, dt)
+        poor = ~ops.valid if kernel_rows is None else (~ops.valid | kernel_rows)
+        n_fallback = int(np.count_nonzero(rows & poor & fluid))
         extra = self.walls.extra_rows(ps, pairs, cfg.rho, self.setup.gravity)
         system = assemble(
-            stencil, rows, extra, source, dt, cfg.rho, self.pressure_eq.compressibility, self.l0
+            stencil, rows, extra, source, dt, cfg.rho, self.pressure_eq.compressibility, self.l0,
+            zero_mean=self.setup.zero_mean_pressure,
         )
         timer.lap("assembly")
         p_unknown, info = self.solver.solve(system.matrix, system.rhs)
         timer.lap("solve")
         p = np.zeros(ps.n)
-        p[system.unknowns] = p_unknown
+        # A zero-mean system has one more entry, its multiplier (pressure.with_zero_mean).
+        p[system.unknowns] = p_unknown[: len(system.unknowns)]
+        if self.setup.zero_mean_pressure:
+            p[system.unknowns] -= p[system.unknowns].mean()
         if self.pressure_eq.clip_negative:
             # Koshizuka & Oka (1996): a liquid that cannot sustain tension.
             np.maximum(p, 0.0, out=p)
@@ -158,7 +168,11 @@ class Stepper:
         ps.position[fluid] += dt * velocity[fluid]
         ps.velocity = velocity
         ps.pressure = p
-        collide(ps, self.l0, dt, cfg.collision_distance, cfg.collision_restitution)
+        collide(
+            ps, self.l0, dt, cfg.collision_distance, cfg.collision_restitution, self.setup.box
+        )
+        if self.setup.box is not None:
+            ps.position[fluid] = wrap(ps.position[fluid], self.setup.box)
         self.t += dt
         self.fallback_total += n_fallback
         fluid_pairs = fluid[pairs.j]
@@ -185,33 +199,6 @@ class Stepper:
             raise
         timer.lap("rest")
         return record
-
-    def pressure_stencil(self, cloud, rows: np.ndarray, kernel_ops):
-        """The Laplacian of every row in the system, the operators fitted for it, and how
-        many fluid rows did not get the approximation's full-order row.
-
-        Rows that take the kernel's row (the wall model's, sparse clouds) are not fitted at
-        all, nor are free-surface particles (p = 0, no row): on the seed dam break that is
-        about half the particles, and the fit is the costliest part of a step. A source
-        that needs the operators (``mixed``) gets them on every row of the system.
-        """
-        if self.approximation.order == 0:
-            ops = self.approximation.operators(cloud, self.l0)
-            return self.laplacian.stencil(ops, self.l0), ops, int(
-                np.count_nonzero(rows & ~ops.valid & self.fluid)
-            )
-        kernel_rows = self.laplacian.kernel_rows(cloud, self.lattice_count, self.kernel_rows)
-        if kernel_rows is None:
-            kernel_rows = np.zeros(cloud.n, dtype=bool)
-        fitted = rows if self.source.uses_operators else rows & ~kernel_rows
-        ops = self.approximation.operators(cloud.subset(fitted[cloud.i]), self.l0)
-        stencil = merge_rows(
-            self.laplacian.stencil(ops, self.l0),
-            self.laplacian.stencil(kernel_ops, self.l0),
-            kernel_rows | ~fitted,
-        )
-        poor = rows & (~ops.valid | kernel_rows) & self.fluid
-        return stencil, ops, int(np.count_nonzero(poor))
 
     def check(self, record: StepRecord) -> None:
         ps = self.ps
