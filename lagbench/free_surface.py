@@ -10,6 +10,25 @@ sense for the number density with the inequality reversed. lagbench reads it as
 the test of Koshizuka & Oka (1996) that the paper cites. A bulk lattice particle has
 n = n0 and is never flagged; a particle of the outer row misses about a third of its
 cloud and is.
+
+Two other detectors read the cloud rather than its weight sum:
+
+``neighbours``: free surface where the neighbour count falls below a fraction of a lattice
+cloud's, counts_i < f N_lattice. At 2.1 l0 a 2D lattice cloud holds 12 neighbours, an
+outer-row particle at most 8 (0.67), a second-row one at least 10 (0.83): f = 0.8 separates
+them, and in 3D (32 neighbours; outer face at most 22, second layer at least 29) too. A
+close pair, which inflates n, does not fool it.
+
+``divergence``: free surface where the kernel divergence of the position,
+div r_i = sum_j V0 (x_j - x_i) . grad_i W_ij = -V0 sum_j |r_ij| w'(|r_ij|), falls below a
+threshold (Lee et al. 2008, who flag div r < 1.5 in 2D). lagbench scales it by its
+lattice value so that a full cloud gives exactly d, and the threshold is a fraction of d:
+0.75 is Lee et al.'s 1.5 in 2D. With the Wendland weight at 2.1 l0 a lattice's outer row
+gives at most 0.67 d (3D: 0.73 d), its second row 0.999 d.
+
+Every detector gets the number density n*, the pair list at r* and the lattice
+:class:`~lagbench.approximation.Calibration` of the density weight (n0, the lattice
+neighbour count, l0).
 """
 
 from __future__ import annotations
@@ -18,7 +37,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .registry import Registry
+from .approximation import Calibration
+from .errors import ConfigError
+from .neighbors import NeighborList
+from .registry import Registry, parse_spec_string
+from .weights import WEIGHTS
 
 FREE_SURFACE = Registry("free_surface")
 
@@ -36,8 +59,6 @@ class BetaNumberDensity:
     particles has no Dirichlet particle at all and its pressure is fixed by alpha alone."""
 
     def __post_init__(self) -> None:
-        from .errors import ConfigError
-
         if not 0.0 < self.beta < 1.0:
             raise ConfigError(f"beta must lie strictly between 0 and 1, got {self.beta}")
         if not 0.0 <= self.min_neighbours <= 1.0:
@@ -46,9 +67,56 @@ class BetaNumberDensity:
             )
 
     def detect(
-        self, number_density: np.ndarray, n0: float, counts: np.ndarray, lattice_count: int
+        self, number_density: np.ndarray, pairs: NeighborList, reference: Calibration
     ) -> np.ndarray:
-        surface = number_density < self.beta * n0
+        surface = number_density < self.beta * reference.n0
         if self.min_neighbours > 0:
-            surface |= counts < self.min_neighbours * lattice_count
+            surface |= pairs.counts < self.min_neighbours * reference.neighbours
         return surface
+
+
+def _fraction(value: float, what: str) -> None:
+    if not 0.0 < value < 1.0:
+        raise ConfigError(f"{what} must be a fraction strictly between 0 and 1, got {value}")
+
+
+@FREE_SURFACE.register("neighbours")
+@dataclass(frozen=True)
+class NeighbourCount:
+    """Free surface where counts_i < fraction x the lattice neighbour count (module doc)."""
+
+    fraction: float = 0.8
+
+    def __post_init__(self) -> None:
+        _fraction(self.fraction, "neighbours fraction")
+
+    def detect(
+        self, number_density: np.ndarray, pairs: NeighborList, reference: Calibration
+    ) -> np.ndarray:
+        return pairs.counts < self.fraction * reference.neighbours
+
+
+@FREE_SURFACE.register("divergence")
+@dataclass(frozen=True)
+class DivergenceOfPosition:
+    """Free surface where div r_i < threshold x d (Lee et al. 2008; module doc)."""
+
+    threshold: float = 0.75
+    weight: str = "wendland"
+
+    def __post_init__(self) -> None:
+        _fraction(self.threshold, "divergence threshold")
+        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
+
+    def divergence(self, pairs: NeighborList, l0: float) -> np.ndarray:
+        """div r_i, scaled so that a full lattice cloud gives exactly d."""
+        w_fn = WEIGHTS.resolve(self.weight)
+        dim = pairs.rij.shape[1]
+        calib = Calibration.cached(dim, l0, pairs.radius, w_fn)
+        slope = -pairs.dist * w_fn.derivative(pairs.dist, pairs.radius)
+        return dim * pairs.sum(slope) / calib.slope
+
+    def detect(
+        self, number_density: np.ndarray, pairs: NeighborList, reference: Calibration
+    ) -> np.ndarray:
+        return self.divergence(pairs, reference.l0) < self.threshold * reference.dim

@@ -87,7 +87,7 @@ class Stepper:
         self.source = config.strategy("source")
         self.density_weight = config.strategy("density_weight")
         calib = Calibration.cached(self.dim, self.l0, self.re, self.density_weight)
-        self.n0, self.lattice_count = calib.n0, calib.neighbours
+        self.calib, self.n0, self.lattice_count = calib, calib.n0, calib.neighbours
         self.timer = StageTimer()
         self.n_removed = 0
         self._masks()
@@ -132,7 +132,7 @@ class Stepper:
         timer.lap("neighbours")
         # III
         n_star = number_density(pairs, self.density_weight)
-        surface = self.free_surface.detect(n_star, self.n0, pairs.counts, self.lattice_count)
+        surface = self.free_surface.detect(n_star, pairs, self.calib)
         # IV
         cloud = pairs.subset(self.carriers[pairs.j] & self.has_row[pairs.i])
         ops = self.approximation.operators(cloud, self.l0)

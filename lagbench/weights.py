@@ -2,6 +2,8 @@
 
 Values are *unnormalised*: every operator built on them divides by a sum of weights (MPS
 number density, MLS moment matrix), so a normalisation constant would cancel.
+``derivative(r, re)`` is dw/dr, which the SPH operators and the divergence free-surface
+test need (they scale it by a lattice sum of the same weight, so again no constant).
 """
 
 from __future__ import annotations
@@ -27,6 +29,10 @@ class MPSWeight:
         r = np.maximum(np.asarray(r, dtype=float), self.r_min * re)
         return np.where(r < re, re / r - 1.0, 0.0)
 
+    def derivative(self, r: np.ndarray, re: float) -> np.ndarray:
+        r = np.maximum(np.asarray(r, dtype=float), self.r_min * re)
+        return np.where(r < re, -re / r**2, 0.0)
+
     def self_weight(self, re: float) -> float:
         return float(self(np.array([0.0]), re)[0])
 
@@ -39,6 +45,10 @@ class WendlandWeight:
     def __call__(self, r: np.ndarray, re: float) -> np.ndarray:
         q = np.minimum(np.asarray(r, dtype=float) / re, 1.0)
         return (1.0 - q) ** 4 * (1.0 + 4.0 * q)
+
+    def derivative(self, r: np.ndarray, re: float) -> np.ndarray:
+        q = np.minimum(np.asarray(r, dtype=float) / re, 1.0)
+        return -20.0 * q * (1.0 - q) ** 3 / re
 
     def self_weight(self, re: float) -> float:
         return 1.0
@@ -53,6 +63,10 @@ class QuarticSplineWeight:
         q = np.minimum(np.asarray(r, dtype=float) / re, 1.0)
         return 1.0 - 6.0 * q**2 + 8.0 * q**3 - 3.0 * q**4
 
+    def derivative(self, r: np.ndarray, re: float) -> np.ndarray:
+        q = np.minimum(np.asarray(r, dtype=float) / re, 1.0)
+        return -12.0 * q * (1.0 - q) ** 2 / re
+
     def self_weight(self, re: float) -> float:
         return 1.0
 
@@ -66,8 +80,16 @@ class TruncatedGaussianWeight:
 
     def __call__(self, r: np.ndarray, re: float) -> np.ndarray:
         q = np.minimum(np.asarray(r, dtype=float) / re, 1.0)
-        edge = np.exp(-((1.0 / self.shape) ** 2))
-        return (np.exp(-((q / self.shape) ** 2)) - edge) / (1.0 - edge)
+        return (np.exp(-((q / self.shape) ** 2)) - self.edge) / (1.0 - self.edge)
+
+    @property
+    def edge(self) -> float:
+        return float(np.exp(-((1.0 / self.shape) ** 2)))
+
+    def derivative(self, r: np.ndarray, re: float) -> np.ndarray:
+        q = np.asarray(r, dtype=float) / re
+        slope = -2.0 * q / self.shape**2 * np.exp(-((q / self.shape) ** 2)) / (1.0 - self.edge)
+        return np.where(q < 1.0, slope / re, 0.0)
 
     def self_weight(self, re: float) -> float:
         return 1.0

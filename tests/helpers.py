@@ -38,5 +38,5 @@ def beta_surface(pairs, weight, beta=0.95, l0=L0, **params):
 
     calib = Calibration.of_lattice(pairs.rij.shape[1], l0, pairs.radius, weight)
     return BetaNumberDensity(beta=beta, **params).detect(
-        number_density(pairs, weight), calib.n0, pairs.counts, calib.neighbours
+        number_density(pairs, weight), pairs, calib
     )

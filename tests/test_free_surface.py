@@ -105,3 +105,51 @@ def test_min_neighbours_flags_a_close_pair():
 def test_min_neighbours_outside_unit_interval_refused(fraction):
     with pytest.raises(ConfigError, match="min_neighbours"):
         BetaNumberDensity(min_neighbours=fraction)
+
+
+# --- every registered detector ------------------------------------------------------------
+
+def detect_with(name, points):
+    """Run the free-surface detector ``name`` (default parameters) on a lattice block."""
+    from lagbench.approximation import Calibration
+    from lagbench.volumes import number_density
+
+    weight = WEIGHTS.resolve("mps")
+    pairs = find_neighbors(points, RADIUS * L0)
+    calib = Calibration.of_lattice(points.shape[1], L0, RADIUS * L0, weight)
+    return FREE_SURFACE.resolve(name).detect(number_density(pairs, weight), pairs, calib)
+
+
+@pytest.mark.parametrize("name", FREE_SURFACE.names())
+@pytest.mark.parametrize("dim", [2, 3], ids=["2d", "3d"])
+def test_every_detector_flags_exactly_the_outer_row(name, dim):
+    side = SIDE if dim == 2 else 8
+    points = jittered_lattice((side,) * dim, L0)
+    index = np.rint(points / L0).astype(int)
+    depth = np.minimum(index, side - 1 - index).min(axis=1)
+    np.testing.assert_array_equal(detect_with(name, points), depth == 0)
+
+
+def test_neighbour_count_flags_a_close_pair():
+    """The pair that fools the pure beta test (test_min_neighbours_flags_a_close_pair)."""
+    pair = np.array([[0.0, 0.0], [0.1 * L0, 0.0]])
+    assert detect_with("neighbours", pair).all()
+
+
+def test_divergence_is_d_on_a_full_cloud():
+    from lagbench.free_surface import DivergenceOfPosition
+
+    points = jittered_lattice((12, 12, 12), L0)
+    pairs = find_neighbors(points, RADIUS * L0)
+    div = DivergenceOfPosition().divergence(pairs, L0)
+    interior = np.all((points > 2.5 * L0) & (points < 8.5 * L0), axis=1)
+    np.testing.assert_allclose(div[interior], 3.0, rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "spec", ["neighbours:fraction=0", "neighbours:fraction=1.2", "divergence:threshold=1",
+             "divergence:threshold=-0.5", "divergence:weight=nope"]
+)
+def test_detector_parameters_refused(spec):
+    with pytest.raises(ConfigError, match="fraction|unknown weight"):
+        FREE_SURFACE.resolve(spec)

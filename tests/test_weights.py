@@ -62,3 +62,12 @@ def test_mps_weight_is_guarded_at_zero():
 def test_mps_guard_is_a_parameter():
     w = WEIGHTS.resolve("mps:r_min=0.2")
     assert w.self_weight(RE) == pytest.approx(4.0)
+
+
+def test_derivative_matches_finite_differences(weight):
+    """dw/dr, used by the SPH operators and the divergence test, is the slope of w."""
+    r = RE * np.linspace(0.1, 0.95, 40)
+    step = 1e-7 * RE
+    slope = (weight(r + step, RE) - weight(r - step, RE)) / (2 * step)
+    np.testing.assert_allclose(weight.derivative(r, RE), slope, rtol=1e-5)
+    np.testing.assert_array_equal(weight.derivative(RE * np.array([1.0, 2.0]), RE), 0.0)

@@ -17,8 +17,10 @@ APPROXIMATIONS = Registry("approximation")
 class Calibration:
     """Reference quantities of a perfect lattice of spacing l0 in d dimensions.
 
-    ``n0`` is the MPS number density sum_j w(|r_j|) of an interior lattice particle and
-    ``lam`` the MPS Laplacian constant sum_j w r^2 / sum_j w (Koshizuka & Oka 1996).
+    ``n0`` is the MPS number density sum_j w(|r_j|) of an interior lattice particle,
+    ``lam`` the MPS Laplacian constant sum_j w r^2 / sum_j w (Koshizuka & Oka 1996) and
+    ``slope`` the sum_j -|r_j| w'(|r_j|), the kernel divergence of the position up to a
+    constant (free_surface.DivergenceOfPosition scales by it).
     """
 
     dim: int
@@ -27,6 +29,7 @@ class Calibration:
     n0: float
     lam: float
     neighbours: int
+    slope: float
 
     @classmethod
     def of_lattice(cls, dim: int, l0: float, radius: float, weight) -> Calibration:
@@ -42,6 +45,7 @@ class Calibration:
             n0=float(w.sum()),
             lam=float((w * r**2).sum() / w.sum()),
             neighbours=len(r),
+            slope=float(-(r * weight.derivative(r, radius)).sum()),
         )
 
     @staticmethod

@@ -1,11 +1,27 @@
-"""Constant-base kernel operators of the MPS method (Koshizuka & Oka 1996).
+"""Constant-base kernel operators: the MPS and SPH members of the family.
+
+``kernel`` (MPS, Koshizuka & Oka 1996):
 
     number density  n_i = sum_j w_ij
     Laplacian       lap f_i = 2d / (lam n0) sum_j (f_j - f_i) w_ij
     gradient        grad f_i = d / n0 sum_j (f_j - f_ref_i) r_ij / |r_ij|^2 w_ij
 
+``sph`` (smoothed particle hydrodynamics), with r_ij = x_j - x_i, r = |r_ij| and the
+reference particle volume V0 = 1 / (n0 + w(0)), which makes sum_j V0 w_ij = 1 on a full
+lattice cloud (the self term included) whatever the normalisation of w:
+
+    Laplacian (Morris, Fox & Zhu 1997; Cummins & Rudman 1999)
+                    lap f_i = sum_j 2 V0 (f_i - f_j) (x_i - x_j) . grad_i W_ij / r^2
+                            = sum_j (-2 V0 w'(r) / r) (f_j - f_i)
+    gradient (difference form, Cummins & Rudman 1999)
+                    grad f_i = sum_j V0 (f_j - f_i) grad_i W_ij
+                             = sum_j (-V0 w'(r) / r) r_ij (f_j - f_i)
+    value           Shepard's interpolant sum_j w_ij f_j / sum_j w_ij, self term included.
+
 The paper's "constant base" (m = 1) is this family: the fitted value is Shepard's
-interpolant, and only constants are reproduced (order 0).
+interpolant, and only constants are reproduced (order 0). Unlike MPS, the SPH Laplacian is
+not calibrated on the lattice: on a perfect lattice it reproduces lap |x|^2 = 2d only to
+the accuracy of the kernel sum (the property suite does not ask more than order 0).
 """
 
 from __future__ import annotations
@@ -50,4 +66,40 @@ class KernelMPS:
             lap=(2.0 * d / (calib.lam * calib.n0)) * w,
             valid=total > 0,
             order=np.where(total > 0, 0, -1).astype(np.int8),
+        )
+
+
+@APPROXIMATIONS.register("sph")
+@dataclass(frozen=True)
+class KernelSPH:
+    """SPH kernel Laplacian (Morris 1997) and difference gradient; exact for constants."""
+
+    weight: str = "wendland"
+    """A smooth kernel: the operators use w'(r), and the MPS weight's is singular."""
+
+    def __post_init__(self) -> None:
+        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
+
+    order = 0
+    min_radius = 1.1
+
+    def operators(self, pairs: NeighborList, l0: float) -> Operators:
+        w_fn = WEIGHTS.resolve(self.weight)
+        calib = Calibration.cached(pairs.rij.shape[1], l0, pairs.radius, w_fn)
+        w0 = w_fn.self_weight(pairs.radius)
+        volume = 1.0 / (calib.n0 + w0)
+        w = w_fn(pairs.dist, pairs.radius)
+        total = pairs.sum(w) + w0
+        r = np.maximum(pairs.dist, 1e-12 * pairs.radius)
+        # -w'(r) / r >= 0 for a non-increasing kernel: the Laplacian row is an M-matrix row.
+        radial = -volume * w_fn.derivative(r, pairs.radius) / r
+        has = pairs.counts > 0
+        return Operators(
+            pairs=pairs,
+            value=w / total[pairs.i],
+            value_self=w0 / total,
+            grad=radial[:, None] * pairs.rij,
+            lap=2.0 * radial,
+            valid=has,
+            order=np.where(has, 0, -1).astype(np.int8),
         )
