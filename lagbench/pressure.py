@@ -5,7 +5,11 @@ Both are written K p = b with, on each Laplacian row i,
     K = -(dt^2 / rho) lap + alpha I,     b_i = (n*_i - n0) / n0      (see volumes.py)
 
 ``incompressible`` is alpha = 0 (eq. 19 with 37); ``alpha`` is the weakly compressible
-eq. 43, alpha in 1/Pa. Free-surface particles are Dirichlet, p = 0, and leave the system.
+eq. 43, alpha in 1/Pa; ``alpha_on_impact`` switches eq. 43 on only while the pressure is
+high (the paper introduces alpha for the wall impact). The stepper asks each equation for
+``compressibility_for(previous_pressure, scale)``: the pressure of the previous step is the
+only state a switch needs, and the stepper holds it already, so strategies stay frozen.
+Free-surface particles are Dirichlet, p = 0, and leave the system.
 Rows the wall model adds (extrapolated wall pressures) are scaled to the size of a
 Laplacian row so that iterative solvers see a balanced matrix.
 """
@@ -40,6 +44,9 @@ class Incompressible:
     def compressibility(self) -> float:
         return 0.0
 
+    def compressibility_for(self, previous_pressure: np.ndarray, scale: float) -> float:
+        return 0.0
+
 
 @PRESSURE_EQUATIONS.register("alpha")
 @dataclass(frozen=True)
@@ -56,6 +63,41 @@ class AlphaCompressible:
     @property
     def compressibility(self) -> float:
         return self.alpha
+
+    def compressibility_for(self, previous_pressure: np.ndarray, scale: float) -> float:
+        return self.alpha
+
+
+@PRESSURE_EQUATIONS.register("alpha_on_impact")
+@dataclass(frozen=True)
+class AlphaOnImpact:
+    """Eq. 19 until an impact, eq. 43 while it lasts.
+
+    alpha is on in a step when the previous step's largest pressure exceeded ``threshold``
+    times the scene's hydrostatic pressure scale (rho g H): a falling or spreading column
+    stays near hydrostatic, so the incompressible equation holds there, and a wall impact
+    (the seed dam break's first one reaches ~8 rho g H) turns on the compressibility that
+    the paper added to keep the impact pressure bounded (Section 9, eq. 43).
+    """
+
+    alpha: float = 1e-6
+    threshold: float = 1.5
+    clip_negative: bool = True
+
+    def __post_init__(self) -> None:
+        if self.alpha < 0:
+            raise ConfigError(f"alpha must be >= 0 (1/Pa), got {self.alpha}")
+        if not self.threshold > 0:
+            raise ConfigError(
+                f"alpha_on_impact threshold must be > 0 (in units of rho g H), "
+                f"got {self.threshold}"
+            )
+
+    def impact(self, previous_pressure: np.ndarray, scale: float) -> bool:
+        return bool(len(previous_pressure)) and previous_pressure.max() > self.threshold * scale
+
+    def compressibility_for(self, previous_pressure: np.ndarray, scale: float) -> float:
+        return self.alpha if self.impact(previous_pressure, scale) else 0.0
 
 
 @dataclass

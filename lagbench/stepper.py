@@ -149,7 +149,8 @@ class Stepper:
         n_fallback = int(np.count_nonzero(rows & poor & fluid))
         extra = self.walls.extra_rows(ps, pairs, cfg.rho, self.setup.gravity)
         system = assemble(
-            stencil, rows, extra, source, dt, cfg.rho, self.pressure_eq.compressibility, self.l0
+            stencil, rows, extra, source, dt, cfg.rho,
+            self.pressure_eq.compressibility_for(ps.pressure, self.setup.pressure_scale), self.l0,
         )
         timer.lap("assembly")
         p_unknown, info = self.solver.solve(system.matrix, system.rhs)

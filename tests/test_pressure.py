@@ -11,11 +11,12 @@ import pytest
 import scipy.sparse as sp
 
 from lagbench.approximation import APPROXIMATIONS, Calibration
-from lagbench.errors import SimulationFailure
+from lagbench.config import build_config
+from lagbench.errors import ConfigError, SimulationFailure
 from lagbench.laplacian import PointCollocation
 from lagbench.linsolve import SOLVERS, AMGSolver, AutoSolver, DirectSolver
 from lagbench.neighbors import find_neighbors
-from lagbench.pressure import assemble
+from lagbench.pressure import PRESSURE_EQUATIONS, assemble
 from lagbench.volumes import compression, number_density, volume
 from lagbench.weights import WEIGHTS
 
@@ -217,3 +218,39 @@ def test_non_finite_solution_is_never_returned():
 def test_empty_system(name):
     x, info = SOLVERS.resolve(name).solve(sp.csr_matrix((0, 0)), np.zeros(0))
     assert len(x) == 0 and info.residual == 0.0
+
+
+# --- pressure equations -----------------------------------------------------------------
+
+SCALE = RHO * 9.81 * 0.292  # rho g H of the seed column
+
+
+@pytest.mark.parametrize("name", PRESSURE_EQUATIONS.names())
+def test_every_equation_gives_a_nonnegative_compressibility(name):
+    equation = PRESSURE_EQUATIONS.resolve(name)
+    for previous in (np.zeros(5), np.full(5, 100.0 * SCALE)):
+        assert equation.compressibility_for(previous, SCALE) >= 0.0
+
+
+def test_alpha_on_impact_switches_on_above_the_threshold():
+    equation = PRESSURE_EQUATIONS.resolve("alpha_on_impact:alpha=2e-6,threshold=3")
+    hydrostatic = np.linspace(0.0, SCALE, 50)
+    assert equation.compressibility_for(hydrostatic, SCALE) == 0.0
+    assert equation.compressibility_for(np.zeros(0), SCALE) == 0.0  # no particle yet
+    impact = hydrostatic.copy()
+    impact[7] = 3.01 * SCALE  # one wall particle is enough
+    assert equation.compressibility_for(impact, SCALE) == 2e-6
+    # the same previous pressure just below the threshold stays incompressible
+    impact[7] = 2.99 * SCALE
+    assert equation.compressibility_for(impact, SCALE) == 0.0
+
+
+def test_alpha_on_impact_takes_the_run_alpha():
+    config = build_config("dam_break", {"pressure": "alpha_on_impact", "alpha": "3e-6"})
+    assert config.strategy("pressure").alpha == 3e-6
+
+
+@pytest.mark.parametrize("spec", ["alpha_on_impact:threshold=0", "alpha_on_impact:alpha=-1"])
+def test_alpha_on_impact_parameters_refused(spec):
+    with pytest.raises(ConfigError, match="threshold|alpha"):
+        PRESSURE_EQUATIONS.resolve(spec)
