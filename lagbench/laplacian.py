@@ -8,6 +8,9 @@ least-squares value of the cloud at x_i. That term vanishes for every field the 
 reproduces (so a quadratic base stays exact for quadratics), and is large and negative for
 particle-scale oscillations, which the wide quadratic fit hardly sees: it restores the
 damping of short waves that the kernel Laplacian has by construction.
+
+``galerkin`` (galerkin.py) is the weak form with the linear hat functions of a background
+triangulation: symmetric, and a linear base suffices.
 """
 
 from __future__ import annotations
@@ -26,13 +29,18 @@ LAPLACIANS = Registry("laplacian")
 
 @dataclass
 class Stencil:
-    """A Laplacian as sparse rows. ``row``/``col``/``offdiag``: off-diagonal entries."""
+    """A Laplacian as sparse rows. ``row``/``col``/``offdiag``: off-diagonal entries.
+
+    ``row_scale``: weights a weak form's rows are tested with (the lumped mass of the
+    Galerkin Laplacian); the assembly multiplies each Laplacian row and its right-hand side
+    by it, which makes the system symmetric. None for collocated (strong-form) rows."""
 
     n: int
     row: np.ndarray
     col: np.ndarray
     offdiag: np.ndarray
     diag: np.ndarray
+    row_scale: np.ndarray | None = None
 
     def apply(self, f: np.ndarray) -> np.ndarray:
         return self.diag * f + np.bincount(
@@ -91,6 +99,8 @@ class PointCollocation:
 
 def merge_rows(base: Stencil, other: Stencil, use_other: np.ndarray) -> Stencil:
     """Rows of ``other`` where ``use_other`` (per particle) is true, of ``base`` elsewhere."""
+    if base.row_scale is not None or other.row_scale is not None:
+        raise ValueError("weak-form (row-scaled) stencils are not merged with other rows")
     keep_base = ~use_other[base.row]
     keep_other = use_other[other.row]
     return Stencil(
@@ -100,3 +110,7 @@ def merge_rows(base: Stencil, other: Stencil, use_other: np.ndarray) -> Stencil:
         np.concatenate([base.offdiag[keep_base], other.offdiag[keep_other]]),
         np.where(use_other, other.diag, base.diag),
     )
+
+
+# Registers "galerkin" (lagbench/galerkin.py) on LAPLACIANS; it imports Stencil from here.
+from . import galerkin  # noqa: E402, F401

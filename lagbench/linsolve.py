@@ -2,7 +2,9 @@
 
 ``direct``: SciPy SuperLU. ``amg``: a pyamg hierarchy (Ruge-Stueben, or smoothed
 aggregation for symmetric systems) as preconditioner of BiCGStab, GMRES or CG. ``auto``:
-direct below ``direct_below`` unknowns, where no AMG setup pays for itself, else amg.
+direct below ``direct_below`` unknowns, where no AMG setup pays for itself, else amg:
+smoothed aggregation + CG for a symmetric matrix (the Galerkin and kernel Laplacians),
+Ruge-Stueben + BiCGStab otherwise (collocation).
 A solve whose relative residual misses the tolerance raises ``unconverged_solve``.
 """
 
@@ -108,4 +110,12 @@ class AutoSolver:
     def solve(self, matrix: sp.csr_matrix, rhs: np.ndarray):
         if len(rhs) < self.direct_below:
             return DirectSolver(tol=self.tol).solve(matrix, rhs)
+        if is_symmetric(matrix):
+            return AMGSolver("smoothed_aggregation", "cg", tol=self.tol).solve(matrix, rhs)
         return AMGSolver(tol=self.tol).solve(matrix, rhs)
+
+
+def is_symmetric(matrix: sp.spmatrix, rtol: float = 1e-12) -> bool:
+    """Symmetric up to the round-off of a row scaling (see pressure.assemble)."""
+    size = abs(matrix).max() if matrix.nnz else 0.0
+    return matrix.nnz == 0 or abs(matrix - matrix.T).max() <= rtol * size

@@ -19,7 +19,8 @@ class NeighborList:
     """All ordered pairs closer than ``radius``.
 
     ``i``, ``j``: pair indices; ``rij``: x_j - x_i (minimum image in periodic boxes);
-    ``dist``: |rij|; ``indptr``: CSR offsets into the pairs, by i.
+    ``dist``: |rij|; ``indptr``: CSR offsets into the pairs, by i; ``position``: the
+    points searched (a Laplacian that triangulates the cloud needs them).
     """
 
     n: int
@@ -30,6 +31,7 @@ class NeighborList:
     dist: np.ndarray
     indptr: np.ndarray
     _summer: sp.csr_matrix
+    position: np.ndarray | None = None
 
     @property
     def counts(self) -> np.ndarray:
@@ -50,7 +52,8 @@ class NeighborList:
     def subset(self, keep: np.ndarray) -> NeighborList:
         """The pairs for which ``keep`` (a boolean pair mask) is true."""
         return _from_sorted_pairs(
-            self.n, self.radius, self.i[keep], self.j[keep], self.rij[keep], self.dist[keep]
+            self.n, self.radius, self.i[keep], self.j[keep], self.rij[keep], self.dist[keep],
+            self.position,
         )
 
 
@@ -73,12 +76,12 @@ def find_neighbors(
     if box is not None:
         rij -= box * np.round(rij / box)
     dist = np.sqrt(np.einsum("kd,kd->k", rij, rij))
-    return _from_sorted_pairs(n, radius, i, j, rij, dist)
+    return _from_sorted_pairs(n, radius, i, j, rij, dist, position)
 
 
-def _from_sorted_pairs(n, radius, i, j, rij, dist) -> NeighborList:
+def _from_sorted_pairs(n, radius, i, j, rij, dist, position=None) -> NeighborList:
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(i, minlength=n), out=indptr[1:])
     npairs = len(i)
     summer = sp.csr_matrix((np.ones(npairs), np.arange(npairs), indptr), shape=(n, npairs))
-    return NeighborList(n, radius, i, j, rij, dist, indptr, summer)
+    return NeighborList(n, radius, i, j, rij, dist, indptr, summer, position)

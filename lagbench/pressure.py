@@ -163,7 +163,14 @@ def assemble(
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
         shape=(len(unknowns), len(unknowns)),
     )
-    return _without_floating_islands(PressureSystem(matrix, rhs, unknowns), alpha)
+    system = _without_floating_islands(PressureSystem(matrix, rhs, unknowns), alpha)
+    if stencil.row_scale is not None:
+        # A weak form's rows times their test-function weights: symmetric (dt^2/rho) K + alpha M.
+        weak = laplacian_rows[system.unknowns]
+        weight = np.where(weak, stencil.row_scale[system.unknowns], 1.0)
+        system.matrix = sp.diags(weight) @ system.matrix
+        system.rhs = weight * system.rhs
+    return system
 
 
 def _without_floating_islands(system: PressureSystem, alpha: float) -> PressureSystem:

@@ -1,0 +1,134 @@
+"""The Galerkin (P1 on a Delaunay triangulation) pressure Laplacian: patch test, symmetric
+system solved by CG + smoothed aggregation, the alpha shape, refusals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse.linalg as spla
+
+from lagbench.approximation import APPROXIMATIONS
+from lagbench.errors import ConfigError, SimulationFailure
+from lagbench.galerkin import GalerkinP1
+from lagbench.linsolve import AMGSolver, AutoSolver, DirectSolver, is_symmetric
+from lagbench.neighbors import find_neighbors
+from lagbench.pressure import assemble
+
+from .helpers import L0, RADIUS, interior_mask, jittered_lattice
+
+DT, RHO = 1e-3, 1000.0
+
+
+def operators(points, name="mls1"):
+    return APPROXIMATIONS.resolve(name).operators(find_neighbors(points, RADIUS * L0), L0)
+
+
+@pytest.mark.parametrize(
+    "dim, jitter", [(2, 0.0), (2, 0.25), (3, 0.05), (3, 0.25)],
+    ids=["2d-lattice", "2d-jittered", "3d-jitter0.05", "3d-jittered"],
+)
+def test_linear_patch_test(dim, jitter):
+    """Dirichlet data of a linear field on the outer row: the solution of K p = 0 inside is
+    that linear field to round-off, on a jittered cloud as well as a lattice."""
+    counts = (16, 16) if dim == 2 else (7, 7, 7)
+    points = jittered_lattice(counts, L0, jitter, seed=dim) + 0.37
+    exact = points @ np.arange(1.0, dim + 1.0) / L0 - 2.0
+    K, _ = GalerkinP1().stiffness(find_neighbors(points, RADIUS * L0), L0)
+    inside = interior_mask(points, 0.5 * L0)
+    assert inside.sum() >= 100
+    K = K.tocsr()
+    K_ii = K[inside][:, inside]
+    rhs = -K[inside][:, ~inside] @ exact[~inside]
+    solution = spla.spsolve(K_ii.tocsc(), rhs)
+    np.testing.assert_allclose(solution, exact[inside], atol=1e-10 * np.abs(exact).max())
+
+
+def test_three_dimensional_lattice_is_degenerate():
+    """The documented limitation: a perfect cubic lattice is cospherical, qhull stitches its
+    cubes with flat tetrahedra, and without them the patch test is only ~1e-3."""
+    points = jittered_lattice((7, 7, 7), L0)
+    K, _ = GalerkinP1().stiffness(find_neighbors(points, RADIUS * L0), L0)
+    linear = points @ np.array([1.0, 2.0, 3.0]) / L0
+    inside = interior_mask(points, 1.5 * L0)
+    residual = np.abs(K @ linear)[inside].max() / (abs(K).max() * np.abs(linear).max())
+    assert 1e-6 < residual < 1e-2
+
+
+@pytest.fixture(scope="module")
+def galerkin_system():
+    """A jittered 42 x 42 block, outer ring at p = 0, random source: the pressure system."""
+    points = jittered_lattice((42, 42), L0, 0.2, seed=8)
+    index = np.rint(points / L0).astype(int)
+    surface = ((index == 0) | (index == 41)).any(axis=1)
+    stencil = GalerkinP1().stencil(operators(points), L0)
+    source = 1e-3 * np.random.default_rng(2).uniform(-1.0, 1.0, len(points))
+    return assemble(stencil, ~surface, None, source, DT, RHO, 1e-6, L0)
+
+
+def test_system_is_symmetric_positive_definite(galerkin_system):
+    matrix = galerkin_system.matrix
+    assert matrix.shape == (1600, 1600)
+    assert is_symmetric(matrix)
+    assert np.linalg.eigvalsh(matrix.toarray()).min() > 0
+
+
+def test_solved_by_cg_with_smoothed_aggregation(galerkin_system):
+    system = galerkin_system
+    reference, _ = DirectSolver().solve(system.matrix, system.rhs)
+    for solver in (AMGSolver("smoothed_aggregation", "cg"), AutoSolver(direct_below=10)):
+        x, info = solver.solve(system.matrix, system.rhs)
+        assert 1 <= info.iterations <= 30
+        np.testing.assert_allclose(x, reference, rtol=0, atol=1e-6 * np.abs(reference).max())
+
+
+def test_interior_rows_are_an_m_matrix_in_2d():
+    """Delaunay in 2D: off-diagonal stiffness entries of interior edges are <= 0."""
+    points = jittered_lattice((20, 20), L0, 0.25, seed=3)
+    K, _ = GalerkinP1().stiffness(find_neighbors(points, RADIUS * L0), L0)
+    inside = interior_mask(points, 1.5 * L0)
+    block = K.tocsr()[inside][:, inside].tocoo()
+    off = block.row != block.col
+    assert block.data[off].max() <= 1e-12 * block.data.max()
+
+
+@pytest.mark.parametrize("gap, bridged", [(1.9, True), (3.0, False)])
+def test_alpha_shape_bridges_one_missing_row_only(gap, bridged):
+    """Two blocks ``gap`` l0 apart. Delaunay alone spans any gap; the alpha shape keeps a
+    gap of one missing row (1.9 l0: circumradius 1.07 l0, within the neighbour radius, which
+    the kernel Laplacian's cloud couples across too) and cuts a wider one."""
+    left = jittered_lattice((6, 6), L0)
+    right = left + np.array([5.0 * L0 + gap * L0, 0.0])
+    points = np.vstack([left, right])
+    pairs = find_neighbors(points, RADIUS * L0)
+    side = np.arange(len(points)) >= len(left)
+    for max_r, coupled in ((1.3, bridged), (100.0, True)):
+        K, _ = GalerkinP1(max_circumradius=max_r).stiffness(pairs, L0)
+        assert (abs(K[~side][:, side]).sum() > 0) == coupled
+
+
+def test_lumped_masses_cover_the_block():
+    points = jittered_lattice((10, 12), L0, 0.2, seed=1)
+    _, mass = GalerkinP1().stiffness(find_neighbors(points, RADIUS * L0), L0)
+    assert np.all(mass > 0)
+    hull_area = 9 * 11 * L0**2  # the jitter moves the hull by at most 0.2 l0 each side
+    assert mass.sum() == pytest.approx(hull_area, rel=0.1)
+
+
+def test_refuses_periodic_pair_lists():
+    points = jittered_lattice((8, 8), L0)
+    pairs = find_neighbors(points, RADIUS * L0, box=np.array([8 * L0, 8 * L0]))
+    with pytest.raises(ConfigError, match="periodic"):
+        GalerkinP1().stiffness(pairs, L0)
+
+
+def test_collinear_cloud_is_a_named_failure():
+    points = np.stack([np.arange(6) * L0, np.zeros(6)], axis=1)
+    with pytest.raises(SimulationFailure) as failure:
+        GalerkinP1().stiffness(find_neighbors(points, RADIUS * L0), L0)
+    assert failure.value.reason == "degenerate_cloud"
+
+
+@pytest.mark.parametrize("value", [0.0, -1.0])
+def test_max_circumradius_refused(value):
+    with pytest.raises(ConfigError, match="max_circumradius"):
+        GalerkinP1(max_circumradius=value)
