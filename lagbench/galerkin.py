@@ -34,10 +34,11 @@ A node left without a simplex has no row; the pressure system treats it as an is
 particle (p = 0, see pressure._without_floating_islands).
 
 Degenerate 3D input (five or more cospherical points, e.g. a perfect cubic lattice): qhull
-splits each cube on its own and stitches neighbours with zero-volume tetrahedra, which
-are dropped; the mesh is then not conforming across those faces and the patch test holds
-only to ~1e-3 there. 2D squares share edges, not faces, so a perfect 2D lattice is exact,
-and so is every cloud in general position (any jitter).
+splits each cube on its own and stitches neighbours with zero-volume tetrahedra; these,
+and the near-flat slivers of a nearly perfect lattice (``min_quality``), are dropped, so
+the mesh is not conforming across those faces and the patch test holds only to ~1e-3
+there. 2D squares share edges, not faces, so a perfect 2D lattice is exact, and so is a
+3D cloud in general position (jitter 0.05 l0 or more: tests/test_galerkin.py).
 
 In the stencil form lap p_a = -(1/V_a) sum_b K_ab p_b; ``row_scale`` = V_a tells the
 assembly to multiply those rows (and their right-hand sides) by V_a, which gives back the
@@ -78,7 +79,14 @@ class GalerkinP1:
     lattice jittered by +-0.25 l0 is 0.94 l0 in 2D and 0.99 l0 in 3D (measured over five
     seeds on 40^2 and 12^3 blocks), so 1.3 removes no bulk simplex."""
 
+    min_quality: float = 1e-8
+    """Simplices flatter than this (volume / longest edge^d, times d!) are dropped: 3D
+    Delaunay meshes of near-lattice clouds hold slivers with quality down to 1e-5 at a
+    jitter of 0.05 l0 and 1e-23 at 1e-10 l0 (measured on an 8^3 block)."""
+
     def __post_init__(self) -> None:
+        if not 0 <= self.min_quality < 1:
+            raise ConfigError(f"galerkin min_quality must lie in [0, 1), got {self.min_quality}")
         if not self.max_circumradius > 0:
             raise ConfigError(
                 f"galerkin max_circumradius must be > 0 (in l0), got {self.max_circumradius}"
@@ -111,8 +119,10 @@ class GalerkinP1:
         x = position[simplices]
         edges = x[:, 1:] - x[:, :1]  # rows e_k = x_k - x_0
         det = np.linalg.det(edges)
-        scale = np.abs(edges).max(axis=(1, 2)) ** dim
-        flat = np.abs(det) <= 1e-10 * np.maximum(scale, np.finfo(float).tiny)
+        # Quality: volume over that of a simplex with the longest edge on every axis. A
+        # sliver's stiffness grows like 1 / quality and would swamp the whole system.
+        longest = np.sqrt(((x[:, :, None] - x[:, None, :]) ** 2).sum(axis=-1)).max(axis=(1, 2))
+        flat = np.abs(det) <= self.min_quality * np.maximum(longest, np.finfo(float).tiny) ** dim
         safe = np.where(flat[:, None, None], np.eye(dim), edges)
         # circumcentre c (relative to x_0) solves 2 e_k . c = |e_k|^2
         centre = np.linalg.solve(safe, 0.5 * (safe**2).sum(axis=2)[..., None])[..., 0]

@@ -39,6 +39,11 @@ class Registry:
 
         return decorate
 
+    def unregister(self, name: str) -> None:
+        """Remove a strategy: for test-only ones registered around a single test."""
+        self.get_class(name)
+        del self._classes[name]
+
     def names(self) -> list[str]:
         return sorted(self._classes)
 

@@ -169,7 +169,7 @@ def test_kernel_calibration_constants():
     assert calib.lam == pytest.approx((w * ring**2).sum() / w.sum(), rel=1e-14)
 
 
-# --- property tests ---------------------------------------------------------------------
+# --- property tests (reproduction over every registered strategy: test_properties.py) ---
 
 def transformed_cloud(dim, l0, jitter, angles, shift, seed):
     points = jittered_lattice(LATTICE_COUNTS[dim], l0, jitter, seed)
@@ -188,18 +188,6 @@ cloud_parameters = dict(
     shift=st.lists(st.floats(-500.0, 500.0), min_size=3, max_size=3),
     seed=st.integers(0, 2**16),
 )
-
-
-@pytest.mark.parametrize("name", MLS)
-@given(**cloud_parameters)
-def test_property_polynomial_reproduction(name, dim, log_l0, jitter, angles, shift, seed):
-    l0 = 10.0**log_l0
-    approximation = APPROXIMATIONS.resolve(name)
-    points, interior = transformed_cloud(dim, l0, jitter, angles, shift, seed)
-    ops = approximation.operators(find_neighbors(points, RADIUS * l0), l0)
-    assert np.all(ops.valid[interior])
-    errors = reproduction_errors(ops, points, l0, approximation.order, interior)
-    assert max(errors.values()) < TOL
 
 
 @pytest.mark.parametrize("name", MLS)

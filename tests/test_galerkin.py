@@ -69,7 +69,7 @@ def test_system_is_symmetric_positive_definite(galerkin_system):
     matrix = galerkin_system.matrix
     assert matrix.shape == (1600, 1600)
     assert is_symmetric(matrix)
-    assert np.linalg.eigvalsh(matrix.toarray()).min() > 0
+    np.linalg.cholesky(matrix.toarray())  # positive definite, or LinAlgError
 
 
 def test_solved_by_cg_with_smoothed_aggregation(galerkin_system):
