@@ -5,6 +5,10 @@ pair term pushes particles apart, which keeps the particle distribution from clu
 (the tensile instability of a plain consistent gradient).
 ``mls``: the gradient of the linear (or quadratic) weighted least-squares fit; exact for
 linear fields, no repulsion term.
+``sph``: the symmetric SPH form grad p_i = sum_j V0 (p_i + p_j) grad_i W_ij (Monaghan
+1992, uniform density): pair terms are antisymmetric, so momentum is conserved exactly, and
+a positive pressure pushes every pair apart. It is not zero for a constant field near a
+free surface (p = 0 there keeps that small).
 """
 
 from __future__ import annotations
@@ -13,11 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .approximation import KernelMPS, LeastSquares
+from .approximation import KernelMPS, KernelSPH, LeastSquares
 from .approximation.mls import least_squares_operators
 from .errors import ConfigError
 from .neighbors import NeighborList
-from .registry import Registry
+from .registry import Registry, parse_spec_string
 from .weights import WEIGHTS
 
 GRADIENTS = Registry("gradient")
@@ -29,7 +33,7 @@ class MPSGradient:
     weight: str = "mps"
 
     def __post_init__(self) -> None:
-        WEIGHTS.get_class(self.weight)
+        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
 
     def __call__(self, pairs: NeighborList, p: np.ndarray, l0: float) -> np.ndarray:
         ops = KernelMPS(weight=self.weight).operators(pairs, l0)
@@ -44,7 +48,7 @@ class LeastSquaresGradient:
     weight: str = "wendland"
 
     def __post_init__(self) -> None:
-        WEIGHTS.get_class(self.weight)
+        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
         if self.order not in (1, 2):
             raise ConfigError(f"mls gradient order must be 1 or 2, got {self.order}")
 
@@ -53,3 +57,18 @@ class LeastSquaresGradient:
             pairs, self.order, WEIGHTS.resolve(self.weight), LeastSquares.rcond
         )
         return ops.apply_gradient(p)
+
+
+@GRADIENTS.register("sph")
+@dataclass(frozen=True)
+class SPHSymmetricGradient:
+    weight: str = "wendland"
+
+    def __post_init__(self) -> None:
+        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
+
+    def __call__(self, pairs: NeighborList, p: np.ndarray, l0: float) -> np.ndarray:
+        # The SPH pair coefficients are V0 grad_i W_ij; a reference of -p_i turns the
+        # difference p_j - p_ref_i into the symmetric sum p_j + p_i.
+        ops = KernelSPH(weight=self.weight).operators(pairs, l0)
+        return ops.apply_gradient(p, reference=-p)

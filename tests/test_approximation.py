@@ -158,6 +158,21 @@ def test_kernel_laplacian_of_r_squared_is_2d_on_lattice(dim):
     np.testing.assert_allclose(lap_linear[interior], 0.0, atol=1e-10 / L0)
 
 
+@pytest.mark.parametrize("dim, ratio", [(2, 0.9493), (3, 0.9710)], ids=["2d", "3d"])
+def test_sph_laplacian_of_r_squared_on_lattice(dim, ratio):
+    """The SPH (Morris) Laplacian is not calibrated: with the Wendland kernel at 2.1 l0 it
+    gives lap |x|^2 = ratio x 2d on a perfect lattice (the kernel sum's truncation), and
+    its gradient the same ratio (measured; the property suite asks order 0 only)."""
+    sph = APPROXIMATIONS.resolve("sph")
+    points = jittered_lattice(LATTICE_COUNTS[dim], L0) - 0.7
+    ops = sph.operators(find_neighbors(points, RADIUS * L0), L0)
+    interior = interior_mask(points, RADIUS * L0)
+    lap = ops.apply_laplacian((points**2).sum(axis=1))
+    np.testing.assert_allclose(lap[interior], ratio * 2.0 * dim, rtol=1e-4)
+    grad = ops.apply_gradient(points[:, 0])
+    np.testing.assert_allclose(grad[interior, 0], ratio, rtol=1e-4)
+
+
 def test_kernel_calibration_constants():
     """Koshizuka & Oka's constants for the MPS weight at 2.1 l0 on a square lattice."""
     weight = WEIGHTS.resolve("mps")
