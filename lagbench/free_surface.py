@@ -40,8 +40,8 @@ import numpy as np
 from .approximation import Calibration
 from .errors import ConfigError
 from .neighbors import NeighborList
-from .registry import Registry, parse_spec_string
-from .weights import WEIGHTS
+from .registry import Registry
+from .weights import Weighted
 
 FREE_SURFACE = Registry("free_surface")
 
@@ -98,7 +98,7 @@ class NeighbourCount:
 
 @FREE_SURFACE.register("divergence")
 @dataclass(frozen=True)
-class DivergenceOfPosition:
+class DivergenceOfPosition(Weighted):
     """Free surface where div r_i < threshold x d (Lee et al. 2008; module doc)."""
 
     threshold: float = 0.75
@@ -106,11 +106,11 @@ class DivergenceOfPosition:
 
     def __post_init__(self) -> None:
         _fraction(self.threshold, "divergence threshold")
-        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
+        super().__post_init__()
 
     def divergence(self, pairs: NeighborList, l0: float) -> np.ndarray:
         """div r_i, scaled so that a full lattice cloud gives exactly d."""
-        w_fn = WEIGHTS.resolve(self.weight)
+        w_fn = self.weight_function()
         dim = pairs.rij.shape[1]
         calib = Calibration.cached(dim, l0, pairs.radius, w_fn)
         slope = -pairs.dist * w_fn.derivative(pairs.dist, pairs.radius)

@@ -21,19 +21,16 @@ from .approximation import KernelMPS, KernelSPH, LeastSquares
 from .approximation.mls import least_squares_operators
 from .errors import ConfigError
 from .neighbors import NeighborList
-from .registry import Registry, parse_spec_string
-from .weights import WEIGHTS
+from .registry import Registry
+from .weights import Weighted
 
 GRADIENTS = Registry("gradient")
 
 
 @GRADIENTS.register("mps")
 @dataclass(frozen=True)
-class MPSGradient:
+class MPSGradient(Weighted):
     weight: str = "mps"
-
-    def __post_init__(self) -> None:
-        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
 
     def __call__(self, pairs: NeighborList, p: np.ndarray, l0: float) -> np.ndarray:
         ops = KernelMPS(weight=self.weight).operators(pairs, l0)
@@ -43,29 +40,26 @@ class MPSGradient:
 
 @GRADIENTS.register("mls")
 @dataclass(frozen=True)
-class LeastSquaresGradient:
+class LeastSquaresGradient(Weighted):
     order: int = 1
     weight: str = "wendland"
 
     def __post_init__(self) -> None:
-        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
+        super().__post_init__()
         if self.order not in (1, 2):
             raise ConfigError(f"mls gradient order must be 1 or 2, got {self.order}")
 
     def __call__(self, pairs: NeighborList, p: np.ndarray, l0: float) -> np.ndarray:
         ops = least_squares_operators(
-            pairs, self.order, WEIGHTS.resolve(self.weight), LeastSquares.rcond
+            pairs, self.order, self.weight_function(), LeastSquares.rcond
         )
         return ops.apply_gradient(p)
 
 
 @GRADIENTS.register("sph")
 @dataclass(frozen=True)
-class SPHSymmetricGradient:
+class SPHSymmetricGradient(Weighted):
     weight: str = "wendland"
-
-    def __post_init__(self) -> None:
-        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
 
     def __call__(self, pairs: NeighborList, p: np.ndarray, l0: float) -> np.ndarray:
         # The SPH pair coefficients are V0 grad_i W_ij; a reference of -p_i turns the

@@ -12,9 +12,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .registry import Registry
+from .registry import Registry, parse_spec_string
 
 WEIGHTS = Registry("weight")
+
+
+class Weighted:
+    """Mixin of the strategies that take a ``weight`` spec ("name" or "name:key=value"):
+    an unknown weight is refused when the strategy is built, not at its first step."""
+
+    weight: str
+
+    def __post_init__(self) -> None:
+        WEIGHTS.get_class(parse_spec_string(self.weight)[0])
+
+    def weight_function(self):
+        return WEIGHTS.resolve(self.weight)
 
 
 @WEIGHTS.register("mps")

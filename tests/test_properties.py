@@ -204,6 +204,7 @@ WEAK_FORMS = [name for name in LAPLACIANS.names()
 
 
 @pytest.mark.parametrize("name", WEAK_FORMS)
+@settings(max_examples=10)  # a dense Cholesky factor per example
 @given(**cloud_parameters)
 def test_weak_form_is_symmetric_semidefinite_with_constants_in_its_null_space(
     name, dim, log_l0, jitter, angles, shift, seed

@@ -31,29 +31,33 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..neighbors import NeighborList
-from ..registry import parse_spec_string
-from ..weights import WEIGHTS
+from ..weights import Weighted
 from .base import APPROXIMATIONS, Calibration
 from .operators import Operators
 
 
-@APPROXIMATIONS.register("kernel")
-@dataclass(frozen=True)
-class KernelMPS:
-    """MPS kernel Laplacian and gradient; exact for constants only."""
+class _Kernel(Weighted):
+    """What the kernel members share: order 0 and the lattice calibration of the weight."""
 
-    weight: str = "mps"
-
-    def __post_init__(self) -> None:
-        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
     order = 0
     min_radius = 1.1
     """Smallest radius (in l0) whose lattice cloud holds the nearest neighbours."""
 
-    def operators(self, pairs: NeighborList, l0: float) -> Operators:
-        w_fn = WEIGHTS.resolve(self.weight)
+    def _weights(self, pairs: NeighborList, l0: float):
+        w_fn = self.weight_function()
         calib = Calibration.cached(pairs.rij.shape[1], l0, pairs.radius, w_fn)
-        w = w_fn(pairs.dist, pairs.radius)
+        return w_fn, calib, w_fn(pairs.dist, pairs.radius)
+
+
+@APPROXIMATIONS.register("kernel")
+@dataclass(frozen=True)
+class KernelMPS(_Kernel):
+    """MPS kernel Laplacian and gradient; exact for constants only."""
+
+    weight: str = "mps"
+
+    def operators(self, pairs: NeighborList, l0: float) -> Operators:
+        _, calib, w = self._weights(pairs, l0)
         d = calib.dim
         total = pairs.sum(w)
         safe_total = np.where(total > 0, total, 1.0)
@@ -71,24 +75,16 @@ class KernelMPS:
 
 @APPROXIMATIONS.register("sph")
 @dataclass(frozen=True)
-class KernelSPH:
+class KernelSPH(_Kernel):
     """SPH kernel Laplacian (Morris 1997) and difference gradient; exact for constants."""
 
     weight: str = "wendland"
     """A smooth kernel: the operators use w'(r), and the MPS weight's is singular."""
 
-    def __post_init__(self) -> None:
-        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
-
-    order = 0
-    min_radius = 1.1
-
     def operators(self, pairs: NeighborList, l0: float) -> Operators:
-        w_fn = WEIGHTS.resolve(self.weight)
-        calib = Calibration.cached(pairs.rij.shape[1], l0, pairs.radius, w_fn)
+        w_fn, calib, w = self._weights(pairs, l0)
         w0 = w_fn.self_weight(pairs.radius)
         volume = 1.0 / (calib.n0 + w0)
-        w = w_fn(pairs.dist, pairs.radius)
         total = pairs.sum(w) + w0
         r = np.maximum(pairs.dist, 1e-12 * pairs.radius)
         # -w'(r) / r >= 0 for a non-increasing kernel: the Laplacian row is an M-matrix row.
