@@ -132,3 +132,35 @@ def test_collinear_cloud_is_a_named_failure():
 def test_max_circumradius_refused(value):
     with pytest.raises(ConfigError, match="max_circumradius"):
         GalerkinP1(max_circumradius=value)
+
+
+def poisson_errors(side, jitter):
+    """-lap p = f on the unit square, p = e^x sin(pi x) sin(pi y), Dirichlet on the outer
+    row; relative max and L2 errors of K p = M f."""
+    l0 = 1.0 / (side - 1)
+    points = jittered_lattice((side, side), l0, jitter, seed=side)
+    index = np.rint(points / l0).astype(int)
+    boundary = ((index == 0) | (index == side - 1)).any(axis=1)
+    x, y = points.T
+    exact = np.exp(x) * np.sin(np.pi * x) * np.sin(np.pi * y)
+    lap = np.exp(x) * np.sin(np.pi * y) * (
+        (1 - 2 * np.pi**2) * np.sin(np.pi * x) + 2 * np.pi * np.cos(np.pi * x)
+    )
+    K, mass = GalerkinP1().stiffness(find_neighbors(points, RADIUS * l0), l0)
+    K, inside = K.tocsr(), ~boundary
+    rhs = -mass[inside] * lap[inside] - K[inside][:, boundary] @ exact[boundary]
+    error = spla.spsolve(K[inside][:, inside].tocsc(), rhs) - exact[inside]
+    scale = np.abs(exact).max()
+    return np.abs(error).max() / scale, np.sqrt((error**2).mean() / (exact**2).mean())
+
+
+@pytest.mark.parametrize("jitter, least", [(0.0, 1.9), (0.2, 1.8)], ids=["lattice", "jitter0.2"])
+def test_observed_order_of_a_poisson_problem(jitter, least):
+    """Second order, as P1 with a lumped right-hand side should be: measured slopes over
+    l0 = 1/16 ... 1/128 are 2.00 (max) and 2.05 (L2) on a lattice, 2.01 and 2.09 at
+    jitter 0.2 (these seeds; 1.88 and 2.06 with seed 0 at every size)."""
+    sides = np.array([17, 33, 65, 129])
+    errors = np.array([poisson_errors(side, jitter) for side in sides])
+    slopes = [np.polyfit(np.log(1.0 / (sides - 1)), np.log(errors[:, k]), 1)[0] for k in (0, 1)]
+    assert min(slopes) >= least, slopes
+    assert errors[-1, 0] < 2e-4
