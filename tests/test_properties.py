@@ -273,16 +273,16 @@ def awkward_clouds(draw):
     near-coincident points, isolated particles, in 2D."""
     rng = np.random.default_rng(draw(st.integers(0, 2**16)))
     kind = draw(st.sampled_from(["block", "holes", "line", "cluster", "scatter"]))
-    side = draw(st.integers(1, 14))
+    side = draw(st.integers(1, 16))
     block = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2) * 1.0
     if kind == "holes":
-        block = block[rng.uniform(size=len(block)) > draw(st.floats(0.1, 0.7))]
+        block = block[rng.uniform(size=len(block)) > draw(st.floats(0.05, 0.5))]
     elif kind == "line":
         block = np.stack([np.arange(side * side) * 1.0, np.zeros(side * side)], axis=1)
-    elif kind == "cluster":
-        block = rng.normal(scale=draw(st.floats(1e-3, 0.5)), size=(side * side, 2))
-    elif kind == "scatter":
-        block = rng.uniform(0.0, side * 3.0, size=(side * side, 2))
+    elif kind == "cluster":  # from a blob of near-coincident points to a dense lump
+        block = rng.normal(scale=draw(st.floats(1e-3, 3.0)), size=(side * side, 2))
+    elif kind == "scatter":  # uniform, from denser than the lattice to sparse
+        block = rng.uniform(0.0, side * draw(st.floats(0.5, 2.0)), size=(side * side, 2))
     jitter = draw(st.floats(0.0, 0.3))
     return block + jitter * rng.uniform(-1.0, 1.0, size=block.shape)
 
