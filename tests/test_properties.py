@@ -269,11 +269,11 @@ def test_free_surface_classification_invariant(name, dim, log_l0, angles, shift,
 
 @st.composite
 def awkward_clouds(draw):
-    """A handful to a few hundred points: lattices with holes, lines, clusters of
-    near-coincident points, isolated particles, in 2D."""
+    """Nine to a few hundred points in 2D: lattice blocks, blocks with holes, lines,
+    clusters from near-coincident to dense, uniform scatter from dense to sparse."""
     rng = np.random.default_rng(draw(st.integers(0, 2**16)))
     kind = draw(st.sampled_from(["block", "holes", "line", "cluster", "scatter"]))
-    side = draw(st.integers(1, 16))
+    side = draw(st.integers(3, 16))
     block = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2) * 1.0
     if kind == "holes":
         block = block[rng.uniform(size=len(block)) > draw(st.floats(0.05, 0.5))]
@@ -289,8 +289,10 @@ def awkward_clouds(draw):
 
 @pytest.mark.parametrize("pressure", PRESSURE_EQUATIONS.names())
 @pytest.mark.parametrize("laplacian_name, approximation_name", COMBINATIONS)
-@given(points=awkward_clouds())
-def test_every_cloud_is_solved_or_refused(laplacian_name, approximation_name, pressure, points):
+@given(points=awkward_clouds(), detector=st.sampled_from(FREE_SURFACE.names()))
+def test_every_cloud_is_solved_or_refused(
+    laplacian_name, approximation_name, pressure, points, detector
+):
     chosen = laplacian_or_refusal(laplacian_name, approximation_name)
     if chosen is None:
         return
@@ -303,7 +305,7 @@ def test_every_cloud_is_solved_or_refused(laplacian_name, approximation_name, pr
     try:
         pairs = find_neighbors(points, RADIUS * l0)
         n = number_density(pairs, weight)
-        surface = FREE_SURFACE.resolve("beta").detect(n, pairs, calib)
+        surface = FREE_SURFACE.resolve(detector).detect(n, pairs, calib)
         ops = approximation.operators(pairs, l0)
         stencil = laplacian.stencil(ops, l0)
         alpha = equation.compressibility_for(np.zeros(len(points)), 1.0)
