@@ -18,10 +18,13 @@ bounds the examples and fixes their seed). The properties:
 
 The tolerance of "exact" is round-off scaled by the conditioning: machine epsilon times
 the coordinate magnitude in units of l0 (a cloud 500 l0 from the origin loses that many
-digits forming x_j - x_i), times an allowance of 1e4 for the moment matrices (the least-
-squares fits accept a reciprocal condition down to 1e-8, measured errors stay below 1e3
-eps). A test-only broken strategy, registered for one test and then removed, shows that
-the reproduction property does fail when a strategy claims more than it delivers.
+digits forming x_j - x_i), for row sums relative to sum_j |L_ij| (a row cancels to the
+round-off of its largest terms), times an allowance of 100. Measured worst cases over 60
+examples per strategy, in those units: 0.75 (reproduction, mls2), 0.30 (collocation of
+quadratics), 2.7 (partition of unity, gradient of a constant), 0.23 (Laplacian of a
+constant), 0.2 (Galerkin K 1; 30 examples). A test-only broken strategy, registered for
+one test and then removed, shows that the reproduction property does fail when a strategy
+claims more than it delivers.
 """
 
 from __future__ import annotations
@@ -54,7 +57,7 @@ from .test_approximation import (
 )
 
 EPS = np.finfo(float).eps
-CONDITIONING = 1e4
+CONDITIONING = 100.0
 
 
 def roundoff(points, l0):
