@@ -37,7 +37,7 @@ import pytest
 from hypothesis import Phase, given, settings
 from hypothesis import strategies as st
 
-from lagbench.approximation import APPROXIMATIONS, Calibration, KernelMPS
+from lagbench.approximation import APPROXIMATIONS, Calibration, KernelSPH
 from lagbench.errors import ConfigError, SimulationFailure
 from lagbench.free_surface import FREE_SURFACE
 from lagbench.laplacian import LAPLACIANS
@@ -124,20 +124,22 @@ def test_partition_of_unity_and_derivatives_of_constants(
 
 @dataclass(frozen=True)
 class ShepardClaimingLinear:
-    """Broken on purpose: the MPS kernel operators, declared order 1."""
+    """Broken on purpose: the SPH kernel operators, declared order 1 and reporting order 1
+    on every particle, so only the reproduction of linear fields can expose it."""
 
-    weight: str = "mps"
     order = 1
     min_radius = 1.1
 
     def operators(self, pairs, l0):
-        return KernelMPS(self.weight).operators(pairs, l0)
+        ops = KernelSPH().operators(pairs, l0)
+        ops.order[ops.valid] = 1
+        return ops
 
 
 def test_reproduction_property_catches_a_broken_strategy():
     fast = dict(max_examples=5, phases=[Phase.explicit, Phase.generate])
     with registered(APPROXIMATIONS, "broken_test_only", ShepardClaimingLinear):
-        with pytest.raises(AssertionError):
+        with pytest.raises(AssertionError, match="'gradient'"):
             reproduction_property("broken_test_only", **fast)()
     assert "broken_test_only" not in APPROXIMATIONS.names()
     reproduction_property("kernel", **fast)()  # the same check passes for the real one
