@@ -98,8 +98,9 @@ class GalerkinP1:
 
     def kernel_rows(self, cloud: NeighborList, lattice_count: int, forced) -> None:
         """None: every row is a Galerkin row. Kernel rows (the walls' or a sparse cloud's)
-        would break the symmetry that CG needs, and a Galerkin row is an M-matrix row
-        (2D) whatever the cloud, which is what kernel rows are substituted for."""
+        would break the symmetry that CG needs; they stand in for collocation rows without
+        a maximum principle, and interior Galerkin rows in 2D are M-matrix rows already
+        (only edges on the mesh boundary can have an obtuse opposite angle)."""
         return None
 
     def mesh(self, pairs: NeighborList, l0: float) -> Mesh:
