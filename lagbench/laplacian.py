@@ -8,6 +8,9 @@ least-squares value of the cloud at x_i. That term vanishes for every field the 
 reproduces (so a quadratic base stays exact for quadratics), and is large and negative for
 particle-scale oscillations, which the wide quadratic fit hardly sees: it restores the
 damping of short waves that the kernel Laplacian has by construction.
+
+``galerkin`` (galerkin.py) is the weak form with the linear hat functions of a background
+triangulation: symmetric, and a linear base suffices.
 """
 
 from __future__ import annotations
@@ -26,13 +29,18 @@ LAPLACIANS = Registry("laplacian")
 
 @dataclass
 class Stencil:
-    """A Laplacian as sparse rows. ``row``/``col``/``offdiag``: off-diagonal entries."""
+    """A Laplacian as sparse rows. ``row``/``col``/``offdiag``: off-diagonal entries.
+
+    ``row_scale``: weights a weak form's rows are tested with (the lumped mass of the
+    Galerkin Laplacian); the assembly multiplies each Laplacian row and its right-hand side
+    by it, which makes the system symmetric. None for collocated (strong-form) rows."""
 
     n: int
     row: np.ndarray
     col: np.ndarray
     offdiag: np.ndarray
     diag: np.ndarray
+    row_scale: np.ndarray | None = None
 
     def apply(self, f: np.ndarray) -> np.ndarray:
         return self.diag * f + np.bincount(
@@ -49,6 +57,8 @@ class PointCollocation:
     kernel_below: float = 0.85
     """Rows whose cloud holds fewer than this fraction of a lattice cloud's neighbours get
     the MPS kernel row instead (0 turns this off). See ``kernel_rows``."""
+    rowwise = True
+    """Each row is built from its own cloud's operators alone (see pressure_stencil)."""
 
     def __post_init__(self) -> None:
         if self.stabilisation < 0:
@@ -119,24 +129,30 @@ def pressure_stencil(
     # Imported here: approximation/kernel.py does not depend on the Laplacian family.
     from .approximation import KernelMPS
 
-    if approximation.name == "kernel":
+    if approximation.order == 0:
+        # A kernel family's own rows are M-matrix rows on any cloud: nothing to hand over.
         ops = approximation.operators(cloud, l0)
         return ops, laplacian.stencil(ops, l0), None
     kernel_rows = laplacian.kernel_rows(cloud, lattice_count, forced_kernel_rows)
-    fitted = np.ones(cloud.n, dtype=bool) if rows is None else rows.copy()
-    if kernel_rows is not None and not fit_every_row:
-        fitted &= ~kernel_rows
-    ops = approximation.operators(cloud.subset(fitted[cloud.i]), l0)
+    fitted = np.ones(cloud.n, dtype=bool)
+    if laplacian.rowwise:
+        # Row i of a collocated Laplacian depends on the fit of i's cloud alone.
+        if rows is not None:
+            fitted &= rows
+        if kernel_rows is not None and not fit_every_row:
+            fitted &= ~kernel_rows
+    ops = approximation.operators(cloud if fitted.all() else cloud.subset(fitted[cloud.i]), l0)
     stencil = laplacian.stencil(ops, l0)
-    if kernel_rows is not None or not fitted.all():
+    if kernel_rows is not None:
         kernel_ops = kernel_ops if kernel_ops is not None else KernelMPS().operators(cloud, l0)
-        use_kernel = ~fitted if kernel_rows is None else (kernel_rows | ~fitted)
-        stencil = merge_rows(stencil, laplacian.stencil(kernel_ops, l0), use_kernel)
+        stencil = merge_rows(stencil, laplacian.stencil(kernel_ops, l0), kernel_rows)
     return ops, stencil, kernel_rows
 
 
 def merge_rows(base: Stencil, other: Stencil, use_other: np.ndarray) -> Stencil:
     """Rows of ``other`` where ``use_other`` (per particle) is true, of ``base`` elsewhere."""
+    if base.row_scale is not None or other.row_scale is not None:
+        raise ValueError("weak-form (row-scaled) stencils are not merged with other rows")
     keep_base = ~use_other[base.row]
     keep_other = use_other[other.row]
     return Stencil(
@@ -146,3 +162,7 @@ def merge_rows(base: Stencil, other: Stencil, use_other: np.ndarray) -> Stencil:
         np.concatenate([base.offdiag[keep_base], other.offdiag[keep_other]]),
         np.where(use_other, other.diag, base.diag),
     )
+
+
+# Registers "galerkin" (lagbench/galerkin.py) on LAPLACIANS; it imports Stencil from here.
+from . import galerkin  # noqa: E402, F401

@@ -18,7 +18,8 @@ class NeighborList:
     """All ordered pairs closer than ``radius``.
 
     ``i``, ``j``: pair indices; ``rij``: x_j - x_i (minimum image in periodic boxes);
-    ``dist``: |rij|; ``indptr``: CSR offsets into the pairs, by i.
+    ``dist``: |rij|; ``indptr``: CSR offsets into the pairs, by i; ``position``: the
+    points searched (a Laplacian that triangulates the cloud needs them).
     """
 
     n: int
@@ -28,9 +29,9 @@ class NeighborList:
     rij: np.ndarray
     dist: np.ndarray
     indptr: np.ndarray
-
     counts: np.ndarray
     """Neighbours of each particle: np.diff(indptr)."""
+    position: np.ndarray | None = None
 
     def sum(self, pair_values: np.ndarray) -> np.ndarray:
         """Per-particle sums of pair values (shape (npairs,) or (npairs, k))."""
@@ -52,7 +53,8 @@ class NeighborList:
     def subset(self, keep: np.ndarray) -> NeighborList:
         """The pairs for which ``keep`` (a boolean pair mask) is true."""
         return _from_sorted_pairs(
-            self.n, self.radius, self.i[keep], self.j[keep], self.rij[keep], self.dist[keep]
+            self.n, self.radius, self.i[keep], self.j[keep], self.rij[keep], self.dist[keep],
+            self.position,
         )
 
 
@@ -75,7 +77,7 @@ def find_neighbors(
     if box is not None:
         rij -= box * np.round(rij / box)
     dist = np.sqrt(np.einsum("kd,kd->k", rij, rij))
-    return _from_sorted_pairs(n, radius, i, j, rij, dist)
+    return _from_sorted_pairs(n, radius, i, j, rij, dist, position)
 
 
 def wrap(position: np.ndarray, box: np.ndarray) -> np.ndarray:
@@ -86,7 +88,7 @@ def wrap(position: np.ndarray, box: np.ndarray) -> np.ndarray:
     return np.where(wrapped >= box, 0.0, wrapped)
 
 
-def _from_sorted_pairs(n, radius, i, j, rij, dist) -> NeighborList:
+def _from_sorted_pairs(n, radius, i, j, rij, dist, position=None) -> NeighborList:
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(i, minlength=n), out=indptr[1:])
-    return NeighborList(n, radius, i, j, rij, dist, indptr, np.diff(indptr))
+    return NeighborList(n, radius, i, j, rij, dist, indptr, np.diff(indptr), position)

@@ -87,7 +87,7 @@ class Stepper:
         self.source = config.strategy("source")
         self.density_weight = config.strategy("density_weight")
         calib = Calibration.cached(self.dim, self.l0, self.re, self.density_weight)
-        self.n0, self.lattice_count = calib.n0, calib.neighbours
+        self.calib, self.n0, self.lattice_count = calib, calib.n0, calib.neighbours
         self.timer = StageTimer()
         self.n_removed = 0
         self._masks()
@@ -132,7 +132,7 @@ class Stepper:
         timer.lap("neighbours")
         # III
         n_star = number_density(pairs, self.density_weight)
-        surface = self.free_surface.detect(n_star, self.n0, pairs.counts, self.lattice_count)
+        surface = self.free_surface.detect(n_star, pairs, self.calib)
         # IV
         cloud = pairs.subset(self.carriers[pairs.j] & self.has_row[pairs.i])
         rows = self.walls.laplacian_rows(ps, surface)
@@ -147,7 +147,8 @@ class Stepper:
         n_fallback = int(np.count_nonzero(rows & poor & fluid))
         extra = self.walls.extra_rows(ps, pairs, cfg.rho, self.setup.gravity)
         system = assemble(
-            stencil, rows, extra, source, dt, cfg.rho, self.pressure_eq.compressibility, self.l0,
+            stencil, rows, extra, source, dt, cfg.rho,
+            self.pressure_eq.compressibility_for(ps.pressure, self.setup.pressure_scale), self.l0,
             zero_mean=self.setup.zero_mean_pressure,
         )
         timer.lap("assembly")

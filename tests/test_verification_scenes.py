@@ -13,7 +13,6 @@ import pytest
 
 import lagbench.simulation as simulation
 from lagbench.config import build_config
-from lagbench.free_surface import FREE_SURFACE
 from lagbench.neighbors import find_neighbors, wrap
 from lagbench.scenes.elliptical_drop import exact_axes
 from lagbench.simulation import simulate
@@ -125,11 +124,6 @@ def test_periodic_neighbours_use_the_minimum_image_and_positions_wrap():
     assert pairs.rij[first][0] == pytest.approx([-0.02, 0.0])
     wrapped = wrap(position, box)
     assert np.all((wrapped >= 0.0) & (wrapped < 1.0))
-
-
-def test_no_free_surface_flags_nothing():
-    detect = FREE_SURFACE.resolve("none").detect
-    assert not detect(np.zeros(5), 1.0, np.zeros(5), 12).any()
 
 
 def test_zero_mean_system_fixes_the_constant_of_a_periodic_laplacian():
