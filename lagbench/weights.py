@@ -4,6 +4,8 @@ Values are *unnormalised*: every operator built on them divides by a sum of weig
 number density, MLS moment matrix), so a normalisation constant would cancel.
 ``derivative(r, re)`` is dw/dr, which the SPH operators and the divergence free-surface
 test need (they scale it by a lattice sum of the same weight, so again no constant).
+The smooth weights also give ``second_derivative(r, re)``, d2w/dr2, for the moving least
+squares Laplacian (the MPS weight is singular at r = 0 and has none).
 """
 
 from __future__ import annotations
@@ -63,6 +65,10 @@ class WendlandWeight:
         q = np.minimum(np.asarray(r, dtype=float) / re, 1.0)
         return -20.0 * q * (1.0 - q) ** 3 / re
 
+    def second_derivative(self, r: np.ndarray, re: float) -> np.ndarray:
+        q = np.minimum(np.asarray(r, dtype=float) / re, 1.0)
+        return -20.0 * (1.0 - q) ** 2 * (1.0 - 4.0 * q) / re**2
+
     def self_weight(self, re: float) -> float:
         return 1.0
 
@@ -79,6 +85,10 @@ class QuarticSplineWeight:
     def derivative(self, r: np.ndarray, re: float) -> np.ndarray:
         q = np.minimum(np.asarray(r, dtype=float) / re, 1.0)
         return -12.0 * q * (1.0 - q) ** 2 / re
+
+    def second_derivative(self, r: np.ndarray, re: float) -> np.ndarray:
+        q = np.minimum(np.asarray(r, dtype=float) / re, 1.0)
+        return -12.0 * (1.0 - q) * (1.0 - 3.0 * q) / re**2
 
     def self_weight(self, re: float) -> float:
         return 1.0
@@ -103,6 +113,12 @@ class TruncatedGaussianWeight:
         q = np.asarray(r, dtype=float) / re
         slope = -2.0 * q / self.shape**2 * np.exp(-((q / self.shape) ** 2)) / (1.0 - self.edge)
         return np.where(q < 1.0, slope / re, 0.0)
+
+    def second_derivative(self, r: np.ndarray, re: float) -> np.ndarray:
+        q = np.asarray(r, dtype=float) / re
+        s2 = self.shape**2
+        curve = (4.0 * q**2 / s2 - 2.0) / s2 * np.exp(-q**2 / s2) / (1.0 - self.edge)
+        return np.where(q < 1.0, curve / re**2, 0.0)
 
     def self_weight(self, re: float) -> float:
         return 1.0

@@ -12,6 +12,20 @@ weight is centred at the star point and frozen while differentiating (the "weigh
 squares" of Oñate et al.; derivatives of the polynomial, not of the weight). Centring and
 scaling keep A_i of order one whatever l0 is.
 
+``moving=true`` is the moving least squares of Lancaster & Salkauskas (1981): the weight
+moves with the evaluation point, w_j(x) = w(|x_j - x|), and the operators are the exact
+derivatives of the shape functions N_j(x) = p(x)^T A(x)^-1 w_j(x) p_j at x = x_i. With
+gamma = A^-1 p (so N_j = w_j gamma . p_j) and A gamma = p differentiated,
+
+    d_k gamma = A^-1 (d_k p - d_k A gamma)
+    lap gamma = A^-1 (lap p - lap A gamma - 2 sum_k d_k A d_k gamma)
+    d_k N_j   = d_k w_j gamma.p_j + w_j d_k gamma.p_j
+    lap N_j   = lap w_j gamma.p_j + 2 grad w_j . grad gamma.p_j + w_j lap gamma.p_j
+
+with grad w_j = -w'(r) r_ij / r and lap w_j = w''(r) + (d - 1) w'(r) / r (d w''(0) at the
+star point). Both variants reproduce the polynomials of the base exactly; they differ on
+every other field, and the moving one needs a weight with two derivatives.
+
 A cloud too small or too flat for the base (fewer points than monomials, or a moment
 matrix with reciprocal condition below ``rcond``) falls back to the next lower order; the
 count of such particles is reported by the stepper.
@@ -25,6 +39,7 @@ from functools import cache
 
 import numpy as np
 
+from ..errors import ConfigError
 from ..neighbors import NeighborList
 from ..registry import parse_spec_string
 from ..weights import WEIGHTS
@@ -76,14 +91,27 @@ class LeastSquares:
 
     weight: str = "wendland"
     rcond: float = 1e-8
+    moving: bool = False
+    """False: the weight frozen at the star point (weighted least squares); True: moving
+    least squares, derivatives of the weight included (module docstring)."""
 
     def __post_init__(self) -> None:
-        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
+        weight_class = WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown
+        if self.moving and not hasattr(weight_class, "second_derivative"):
+            smooth = [
+                n for n in WEIGHTS.names() if hasattr(WEIGHTS.get_class(n), "second_derivative")
+            ]
+            raise ConfigError(
+                f"moving least squares needs a weight with two derivatives; {self.weight!r} "
+                f"has none (accepted: {', '.join(smooth)})"
+            )
     order = 1
     min_radius = 1.1
 
     def operators(self, pairs: NeighborList, l0: float) -> Operators:
-        return least_squares_operators(pairs, self.order, WEIGHTS.resolve(self.weight), self.rcond)
+        return least_squares_operators(
+            pairs, self.order, WEIGHTS.resolve(self.weight), self.rcond, self.moving
+        )
 
 
 @APPROXIMATIONS.register("mls1")
@@ -105,16 +133,18 @@ class QuadraticLeastSquares(LeastSquares):
     min_radius = 1.5
 
 
-def least_squares_operators(pairs: NeighborList, order: int, weight, rcond: float) -> Operators:
+def least_squares_operators(
+    pairs: NeighborList, order: int, weight, rcond: float, moving: bool = False
+) -> Operators:
     h = pairs.radius
-    ops = _fit(pairs, order, weight, rcond)
+    ops = _fit(pairs, order, weight, rcond, moving)
     lower = order - 1
     while lower >= 1 and not ops.valid.all():
         # Only the particles whose cloud failed are refitted at the lower order.
         failed = (ops.order < 0) & (pairs.counts > 0)
         if not failed.any():
             break
-        fallback = _fit(pairs.subset(failed[pairs.i]), lower, weight, rcond)
+        fallback = _fit(pairs.subset(failed[pairs.i]), lower, weight, rcond, moving)
         _substitute(ops, fallback, failed & fallback.valid)
         lower -= 1
     if not ops.valid.all():
@@ -130,7 +160,7 @@ def least_squares_operators(pairs: NeighborList, order: int, weight, rcond: floa
     return ops
 
 
-def _fit(pairs: NeighborList, order: int, weight, rcond: float) -> Operators:
+def _fit(pairs: NeighborList, order: int, weight, rcond: float, moving: bool) -> Operators:
     n, dim, h = pairs.n, pairs.rij.shape[1], pairs.radius
     P = monomials(pairs.rij / h, order)
     m = P.shape[1]
@@ -149,9 +179,12 @@ def _fit(pairs: NeighborList, order: int, weight, rcond: float) -> Operators:
     valid = np.zeros(n, dtype=bool)
     inverse = np.zeros((n, m, m))
     valid[enough], inverse[enough] = _conditioned_inverse(A[enough], rcond)
-    G = inverse @ derivative_targets(dim, order, h)
-    coef = w[:, None] * np.einsum("pm,pmk->pk", P, G[pairs.i])
-    value_self = np.where(valid, w0 * G[:, 0, 0], 0.0)
+    targets = derivative_targets(dim, order, h)
+    if moving:
+        coef = _moving_coefficients(pairs, P, w, inverse, targets, weight, order)
+    else:
+        coef = w[:, None] * np.einsum("pm,pmk->pk", P, (inverse @ targets)[pairs.i])
+    value_self = np.where(valid, w0 * inverse[:, 0, 0], 0.0)  # gamma_0, as P(0) = e_0
     lap = coef[:, 1 + dim] if order >= 2 else np.zeros(len(w))
     return Operators(
         pairs=pairs,
@@ -162,6 +195,47 @@ def _fit(pairs: NeighborList, order: int, weight, rcond: float) -> Operators:
         valid=valid,
         order=np.where(valid, order, -1).astype(np.int8),
     )
+
+
+def _moving_coefficients(pairs, P, w, inverse, targets, weight, order) -> np.ndarray:
+    """Columns value, d/dx_k, Laplacian of the moving least-squares shape functions of every
+    pair (module docstring), from the inverse moment matrices of the fixed fit."""
+    n, dim, h = pairs.n, pairs.rij.shape[1], pairs.radius
+    i, m = pairs.i, P.shape[1]
+    slope = weight.derivative(pairs.dist, h)
+    curve = weight.second_derivative(pairs.dist, h)
+    at_zero = float(weight.second_derivative(np.zeros(1), h)[0])
+    # w'(r) / r, with its limit w''(0) for coincident points (smooth weights: w'(0) = 0).
+    slope_over_r = np.divide(slope, pairs.dist, out=np.full_like(slope, at_zero),
+                             where=pairs.dist > 0)
+    grad_w = -slope_over_r[:, None] * pairs.rij
+    outer = (P[:, :, None] * P[:, None, :]).reshape(len(w), m * m)
+    dA = pairs.sum((grad_w[:, :, None] * outer[:, None, :]).reshape(len(w), -1))
+    dA = dA.reshape(n, dim, m, m)
+    gamma = inverse[:, :, 0]
+    rhs = targets[:, 1 : 1 + dim].T[None] - np.einsum("nkab,nb->nka", dA, gamma)
+    dgamma = np.einsum("nab,nkb->nka", inverse, rhs)
+    gamma_p = np.einsum("pm,pm->p", gamma[i], P)
+    dgamma_p = np.einsum("pkm,pm->pk", dgamma[i], P)
+    value = w * gamma_p
+    grad = grad_w * gamma_p[:, None] + w[:, None] * dgamma_p
+    lap = np.zeros(len(w))
+    if order >= 2:
+        lap_w = curve + (dim - 1) * slope_over_r
+        lap_A = pairs.sum(lap_w[:, None] * outer).reshape(n, m, m)
+        lap_A[:, 0, 0] += dim * at_zero  # the star point's own weight moves too
+        rhs = (
+            targets[:, 1 + dim][None]
+            - np.einsum("nab,nb->na", lap_A, gamma)
+            - 2.0 * np.einsum("nkab,nkb->na", dA, dgamma)
+        )
+        lap_gamma = np.einsum("nab,nb->na", inverse, rhs)
+        lap = (
+            lap_w * gamma_p
+            + 2.0 * np.einsum("pk,pk->p", grad_w, dgamma_p)
+            + w * np.einsum("pm,pm->p", lap_gamma[i], P)
+        )
+    return np.column_stack([value, grad, lap] if order >= 2 else [value, grad])
 
 
 def _conditioned_inverse(A: np.ndarray, rcond: float) -> tuple[np.ndarray, np.ndarray]:
