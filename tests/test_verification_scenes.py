@@ -65,6 +65,12 @@ def test_observed_orders_on_poisson_mms():
     assert kernel.order("laplacian_error_l2") < -0.5
     assert kernel.order("grad_error_l2") < 0.3
     assert 0.7 <= kernel.order("error_l2") <= 1.4
+    # Galerkin (P1 on a Delaunay triangulation), linear base: measured 2.05 on the lattice,
+    # 2.02 at jitter 0.2.
+    assert order_study("mls1", "galerkin", 0.0).order() >= 1.5
+    assert order_study("mls1", "galerkin", 0.2).order() >= 1.5
+    # Moving least squares, quadratic base, pure collocation: measured 2.01 at jitter 0.2.
+    assert order_study("mls2:moving=true", "collocation:kernel_below=0", 0.2).order() >= 1.5
 
 
 def test_elliptical_drop_exact_semi_axis():
