@@ -167,8 +167,10 @@ def _fit(pairs: NeighborList, order: int, weight, rcond: float, moving: bool) ->
     w = weight(pairs.dist, h)
     w0 = weight.self_weight(h)
     upper_a, upper_b = np.triu_indices(m)
-    # A is symmetric: sum the upper triangle only, then mirror it.
-    upper = pairs.sum(w[:, None] * P[:, upper_a] * P[:, upper_b])
+    # A is symmetric: sum the upper triangle only, then mirror it. The products are formed
+    # monomial-major (rows of P^T are contiguous), which halves their cost.
+    columns = np.ascontiguousarray(P.T)
+    upper = pairs.sum((columns[upper_a] * columns[upper_b] * w).T)
     A = np.empty((n, m, m))
     A[:, upper_a, upper_b] = upper
     A[:, upper_b, upper_a] = upper
@@ -183,7 +185,7 @@ def _fit(pairs: NeighborList, order: int, weight, rcond: float, moving: bool) ->
     if moving:
         coef = _moving_coefficients(pairs, P, w, inverse, targets, weight, order)
     else:
-        coef = w[:, None] * np.einsum("pm,pmk->pk", P, (inverse @ targets)[pairs.i])
+        coef = w[:, None] * np.matmul(P[:, None, :], (inverse @ targets)[pairs.i])[:, 0, :]
     value_self = np.where(valid, w0 * inverse[:, 0, 0], 0.0)  # gamma_0, as P(0) = e_0
     lap = coef[:, 1 + dim] if order >= 2 else np.zeros(len(w))
     return Operators(
@@ -249,9 +251,10 @@ def _conditioned_inverse(A: np.ndarray, rcond: float) -> tuple[np.ndarray, np.nd
     try:
         inverse = np.linalg.inv(A)
     except np.linalg.LinAlgError:
-        # Some matrix is exactly singular (a cloud on a line, say): invert the others.
-        eig = np.linalg.eigvalsh(A)
-        nonsingular = eig[:, 0] > np.finfo(float).eps * np.abs(eig[:, -1])
+        # Some matrix is exactly singular (a cloud on a line, say): invert the others. The
+        # LU factorisation that refused them gives them a zero determinant.
+        sign, _ = np.linalg.slogdet(A)
+        nonsingular = sign != 0
         inverse = np.zeros_like(A)
         inverse[nonsingular] = np.linalg.inv(A[nonsingular])
     norm = np.abs(A).sum(axis=1).max(axis=1)
