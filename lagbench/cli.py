@@ -1,5 +1,5 @@
 """The ``lagbench`` command line: ``lagbench run SCENE``, ``lagbench study [FILE]``,
-``lagbench report DIR`` and ``lagbench list``.
+``lagbench report DIR``, ``lagbench list`` and ``lagbench orders``.
 
 Every bad input is reported as one line, ``lagbench: error: <message>``, with exit status 2
 and no traceback. A simulation that fails numerically is not an input error: its results
@@ -24,6 +24,8 @@ from .output.folder import SUMMARY, RunFolder
 from .scenes import SCENES
 from .simulation import RunResult, run
 from .study import CONFIRM_ABOVE, default_out, load_study, make_executor, run_study
+from .verification.orders import add_arguments as add_order_arguments
+from .verification.orders import run_orders
 
 DEFAULT_STUDY = "studies/seed_dam_break.toml"
 
@@ -101,6 +103,14 @@ def build_parser() -> argparse.ArgumentParser:
         description="List the scenes, run parameters and strategies with their defaults.",
     )
     list_parser.set_defaults(handler=_list)
+
+    orders_parser = commands.add_parser(
+        "orders", help="observed orders of the pressure operators (poisson_mms)",
+        description="Observed orders (least-squares slope of log error vs log l0) of every "
+        "approximation x laplacian pair on poisson_mms, on a lattice and a jittered cloud.",
+    )
+    add_order_arguments(orders_parser)
+    orders_parser.set_defaults(handler=run_orders)
     return parser
 
 

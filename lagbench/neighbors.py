@@ -2,7 +2,7 @@
 
 Every step does one search, at r*. Pairs (i, j), i != j, are sorted by i so that
 ``indptr[i]:indptr[i+1]`` slices the neighbours of i; pair quantities live in flat arrays
-and are summed per particle with one sparse product (``NeighborList.sum``).
+and are reduced per particle over those slices (``NeighborList.sum``, ``min``).
 """
 
 from __future__ import annotations
@@ -10,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 
@@ -19,7 +18,8 @@ class NeighborList:
     """All ordered pairs closer than ``radius``.
 
     ``i``, ``j``: pair indices; ``rij``: x_j - x_i (minimum image in periodic boxes);
-    ``dist``: |rij|; ``indptr``: CSR offsets into the pairs, by i.
+    ``dist``: |rij|; ``indptr``: CSR offsets into the pairs, by i; ``position``: the
+    points searched (a Laplacian that triangulates the cloud needs them).
     """
 
     n: int
@@ -29,28 +29,32 @@ class NeighborList:
     rij: np.ndarray
     dist: np.ndarray
     indptr: np.ndarray
-    _summer: sp.csr_matrix
-
-    @property
-    def counts(self) -> np.ndarray:
-        return np.diff(self.indptr)
+    counts: np.ndarray
+    """Neighbours of each particle: np.diff(indptr)."""
+    position: np.ndarray | None = None
 
     def sum(self, pair_values: np.ndarray) -> np.ndarray:
         """Per-particle sums of pair values (shape (npairs,) or (npairs, k))."""
-        return self._summer @ pair_values
+        return self._reduce(np.add, pair_values, 0.0)
 
     def min(self, pair_values: np.ndarray) -> np.ndarray:
         """Per-particle minimum of pair values; +inf for a particle with no neighbour."""
-        out = np.full(self.n, np.inf)
+        return self._reduce(np.minimum, pair_values, np.inf)
+
+    def _reduce(self, ufunc: np.ufunc, pair_values: np.ndarray, empty: float) -> np.ndarray:
+        out = np.full((self.n, *pair_values.shape[1:]), empty)
         has = self.counts > 0
         if len(pair_values):
-            out[has] = np.minimum.reduceat(pair_values, self.indptr[:-1][has])
+            # Rows with pairs start at strictly increasing offsets, and each slice runs to
+            # the next such start: empty rows in between hold no pair.
+            out[has] = ufunc.reduceat(pair_values, self.indptr[:-1][has], axis=0)
         return out
 
     def subset(self, keep: np.ndarray) -> NeighborList:
         """The pairs for which ``keep`` (a boolean pair mask) is true."""
         return _from_sorted_pairs(
-            self.n, self.radius, self.i[keep], self.j[keep], self.rij[keep], self.dist[keep]
+            self.n, self.radius, self.i[keep], self.j[keep], self.rij[keep], self.dist[keep],
+            self.position,
         )
 
 
@@ -61,24 +65,30 @@ def find_neighbors(
     n = len(position)
     if box is not None:
         box = np.asarray(box, dtype=float)
-        tree = cKDTree(np.mod(position, box), boxsize=box)
+        tree = cKDTree(wrap(position, box), boxsize=box)
     else:
         tree = cKDTree(position)
     pairs = tree.query_pairs(radius, output_type="ndarray")
     a = np.concatenate([pairs[:, 0], pairs[:, 1]])
     b = np.concatenate([pairs[:, 1], pairs[:, 0]])
-    order = np.lexsort((b, a))
+    order = np.argsort(a * n + b)  # by i, then j: one integer key sorts faster than lexsort
     i, j = a[order], b[order]
     rij = position[j] - position[i]
     if box is not None:
         rij -= box * np.round(rij / box)
     dist = np.sqrt(np.einsum("kd,kd->k", rij, rij))
-    return _from_sorted_pairs(n, radius, i, j, rij, dist)
+    return _from_sorted_pairs(n, radius, i, j, rij, dist, position)
 
 
-def _from_sorted_pairs(n, radius, i, j, rij, dist) -> NeighborList:
+def wrap(position: np.ndarray, box: np.ndarray) -> np.ndarray:
+    """Positions brought into [0, box) per axis. np.mod alone can return box itself for a
+    tiny negative coordinate (round-off), which cKDTree's periodic search refuses."""
+    box = np.asarray(box, dtype=float)
+    wrapped = np.mod(position, box)
+    return np.where(wrapped >= box, 0.0, wrapped)
+
+
+def _from_sorted_pairs(n, radius, i, j, rij, dist, position=None) -> NeighborList:
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(i, minlength=n), out=indptr[1:])
-    npairs = len(i)
-    summer = sp.csr_matrix((np.ones(npairs), np.arange(npairs), indptr), shape=(n, npairs))
-    return NeighborList(n, radius, i, j, rij, dist, indptr, summer)
+    return NeighborList(n, radius, i, j, rij, dist, indptr, np.diff(indptr), position)

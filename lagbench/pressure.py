@@ -5,7 +5,11 @@ Both are written K p = b with, on each Laplacian row i,
     K = -(dt^2 / rho) lap + alpha I,     b_i = (n*_i - n0) / n0      (see volumes.py)
 
 ``incompressible`` is alpha = 0 (eq. 19 with 37); ``alpha`` is the weakly compressible
-eq. 43, alpha in 1/Pa. Free-surface particles are Dirichlet, p = 0, and leave the system.
+eq. 43, alpha in 1/Pa; ``alpha_on_impact`` switches eq. 43 on only while the pressure is
+high (the paper introduces alpha for the wall impact). The stepper asks each equation for
+``compressibility_for(previous_pressure, scale)``: the pressure of the previous step is the
+only state a switch needs, and the stepper holds it already, so strategies stay frozen.
+Free-surface particles are Dirichlet, p = 0, and leave the system.
 Rows the wall model adds (extrapolated wall pressures) are scaled to the size of a
 Laplacian row so that iterative solvers see a balanced matrix.
 """
@@ -40,6 +44,9 @@ class Incompressible:
     def compressibility(self) -> float:
         return 0.0
 
+    def compressibility_for(self, previous_pressure: np.ndarray, scale: float) -> float:
+        return 0.0
+
 
 @PRESSURE_EQUATIONS.register("alpha")
 @dataclass(frozen=True)
@@ -56,6 +63,41 @@ class AlphaCompressible:
     @property
     def compressibility(self) -> float:
         return self.alpha
+
+    def compressibility_for(self, previous_pressure: np.ndarray, scale: float) -> float:
+        return self.alpha
+
+
+@PRESSURE_EQUATIONS.register("alpha_on_impact")
+@dataclass(frozen=True)
+class AlphaOnImpact:
+    """Eq. 19 until an impact, eq. 43 while it lasts.
+
+    alpha is on in a step when the previous step's largest pressure exceeded ``threshold``
+    times the scene's hydrostatic pressure scale (rho g H): a falling or spreading column
+    stays near hydrostatic, so the incompressible equation holds there, and a wall impact
+    (the seed dam break's first one reaches ~8 rho g H) turns on the compressibility that
+    the paper added to keep the impact pressure bounded (Section 9, eq. 43).
+    """
+
+    alpha: float = 1e-6
+    threshold: float = 1.5
+    clip_negative: bool = True
+
+    def __post_init__(self) -> None:
+        if self.alpha < 0:
+            raise ConfigError(f"alpha must be >= 0 (1/Pa), got {self.alpha}")
+        if not self.threshold > 0:
+            raise ConfigError(
+                f"alpha_on_impact threshold must be > 0 (in units of rho g H), "
+                f"got {self.threshold}"
+            )
+
+    def impact(self, previous_pressure: np.ndarray, scale: float) -> bool:
+        return bool(len(previous_pressure)) and previous_pressure.max() > self.threshold * scale
+
+    def compressibility_for(self, previous_pressure: np.ndarray, scale: float) -> float:
+        return self.alpha if self.impact(previous_pressure, scale) else 0.0
 
 
 @dataclass
@@ -86,8 +128,13 @@ def assemble(
     rho: float,
     alpha: float,
     l0: float,
+    zero_mean: bool = False,
 ) -> PressureSystem:
-    """K p = b over the particles with a Laplacian row or a wall-model row."""
+    """K p = b over the particles with a Laplacian row or a wall-model row.
+
+    ``zero_mean``: there is no Dirichlet particle (a periodic flow with no free surface), so
+    K is singular with the constants in its null space; the system is bordered to fix the
+    constant (see :func:`with_zero_mean`)."""
     n = stencil.n
     in_system = laplacian_rows.copy()
     if extra is not None:
@@ -121,7 +168,39 @@ def assemble(
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
         shape=(len(unknowns), len(unknowns)),
     )
-    return _without_floating_islands(PressureSystem(matrix, rhs, unknowns), alpha)
+    system = PressureSystem(matrix, rhs, unknowns)
+    if not zero_mean:
+        system = _without_floating_islands(system, alpha)
+    if stencil.row_scale is not None:
+        # A weak form's rows times their test-function weights: symmetric (dt^2/rho) K + alpha M.
+        weak = laplacian_rows[system.unknowns]
+        weight = np.where(weak, stencil.row_scale[system.unknowns], 1.0)
+        system.matrix = sp.diags(weight) @ system.matrix
+        system.rhs = weight * system.rhs
+    if zero_mean:
+        system = with_zero_mean(system)
+    return system
+
+
+def with_zero_mean(system: PressureSystem) -> PressureSystem:
+    """The bordered system [[K, s 1], [s e_0^T, 0]] [p; lam] = [b; 0] for a K whose null
+    space is the constants (no Dirichlet particle).
+
+    The row p_0 = 0 fixes the constant (the caller then shifts p to zero mean), and the
+    multiplier lam adds one uniform source s lam that absorbs the part of b that K cannot
+    reach (b's component along K's left null vector, which is not the constant vector for a
+    non-symmetric collocation K). Pinning one particle without the multiplier puts that
+    defect into a point source at the pin, which grew without bound in the periodic
+    Taylor-Green vortex (measured: p 530 -> 20,500 Pa at the pin by t = 0.16 s, l0 = 1/32).
+    The border row is sparse on purpose: a dense row sum_i p_i = 0 made SuperLU 6x slower
+    (6.5 s against 0.9 s at 16,384 unknowns). ``s``, the mean |diagonal|, keeps the border
+    the size of the rows. The solution has len(unknowns) + 1 entries, the last one lam."""
+    n = len(system.rhs)
+    s = float(np.abs(system.matrix.diagonal()).mean()) if n else 1.0
+    column = sp.csr_matrix(np.full((n, 1), s))
+    row = sp.csr_matrix(([s], ([0], [0])), shape=(1, n))
+    matrix = sp.bmat([[system.matrix, column], [row, None]], format="csr")
+    return PressureSystem(matrix, np.append(system.rhs, 0.0), system.unknowns)
 
 
 def _without_floating_islands(system: PressureSystem, alpha: float) -> PressureSystem:

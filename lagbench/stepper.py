@@ -23,8 +23,8 @@ import numpy as np
 from .approximation import Calibration, KernelMPS
 from .collision import collide
 from .errors import SimulationFailure
-from .laplacian import merge_rows
-from .neighbors import find_neighbors
+from .laplacian import pressure_stencil
+from .neighbors import find_neighbors, wrap
 from .particles import FLUID, ParticleSet
 from .pressure import assemble
 from .scenes.base import Setup
@@ -87,7 +87,7 @@ class Stepper:
         self.source = config.strategy("source")
         self.density_weight = config.strategy("density_weight")
         calib = Calibration.cached(self.dim, self.l0, self.re, self.density_weight)
-        self.n0, self.lattice_count = calib.n0, calib.neighbours
+        self.calib, self.n0, self.lattice_count = calib, calib.n0, calib.neighbours
         self.timer = StageTimer()
         self.n_removed = 0
         self._masks()
@@ -132,41 +132,48 @@ class Stepper:
         timer.lap("neighbours")
         # III
         n_star = number_density(pairs, self.density_weight)
-        surface = self.free_surface.detect(n_star, self.n0, pairs.counts, self.lattice_count)
+        surface = self.free_surface.detect(n_star, pairs, self.calib)
         # IV
         cloud = pairs.subset(self.carriers[pairs.j] & self.has_row[pairs.i])
-        ops = self.approximation.operators(cloud, self.l0)
-        source = self.source.rhs(n_star, self.n0, ops, u_star, dt)
-        kernel_rows = None
-        if self.approximation.name != "kernel":
-            kernel_rows = self.laplacian.kernel_rows(cloud, self.lattice_count, self.kernel_rows)
-        stencil = self.laplacian.stencil(ops, self.l0)
-        if kernel_rows is not None:
-            kernel = self.laplacian.stencil(self.row_kernel.operators(cloud, self.l0), self.l0)
-            stencil = merge_rows(stencil, kernel, kernel_rows)
         rows = self.walls.laplacian_rows(ps, surface)
+        kernel_ops = self.row_kernel.operators(cloud, self.l0)
+        ops, stencil, kernel_rows = pressure_stencil(
+            self.approximation, self.laplacian, cloud, self.l0, self.lattice_count,
+            self.kernel_rows, rows=rows, fit_every_row=self.source.uses_operators,
+            kernel_ops=kernel_ops,
+        )
+        source = self.source.rhs(n_star, self.n0, ops, u_star, dt)
         poor = ~ops.valid if kernel_rows is None else (~ops.valid | kernel_rows)
         n_fallback = int(np.count_nonzero(rows & poor & fluid))
         extra = self.walls.extra_rows(ps, pairs, cfg.rho, self.setup.gravity)
         system = assemble(
-            stencil, rows, extra, source, dt, cfg.rho, self.pressure_eq.compressibility, self.l0
+            stencil, rows, extra, source, dt, cfg.rho,
+            self.pressure_eq.compressibility_for(ps.pressure, self.setup.pressure_scale), self.l0,
+            zero_mean=self.setup.zero_mean_pressure,
         )
         timer.lap("assembly")
         p_unknown, info = self.solver.solve(system.matrix, system.rhs)
         timer.lap("solve")
         p = np.zeros(ps.n)
-        p[system.unknowns] = p_unknown
+        # A zero-mean system has one more entry, its multiplier (pressure.with_zero_mean).
+        p[system.unknowns] = p_unknown[: len(system.unknowns)]
+        if self.setup.zero_mean_pressure:
+            p[system.unknowns] -= p[system.unknowns].mean()
         if self.pressure_eq.clip_negative:
             # Koshizuka & Oka (1996): a liquid that cannot sustain tension.
             np.maximum(p, 0.0, out=p)
         # V, VI
-        grad = self.gradient(cloud, p, self.l0)
+        grad = self.gradient(cloud, p, self.l0, kernel_ops)
         velocity = u_star
         velocity[fluid] -= (dt / cfg.rho) * grad[fluid]
         ps.position[fluid] += dt * velocity[fluid]
         ps.velocity = velocity
         ps.pressure = p
-        collide(ps, self.l0, dt, cfg.collision_distance, cfg.collision_restitution)
+        collide(
+            ps, self.l0, dt, cfg.collision_distance, cfg.collision_restitution, self.setup.box
+        )
+        if self.setup.box is not None:
+            ps.position[fluid] = wrap(ps.position[fluid], self.setup.box)
         self.t += dt
         self.fallback_total += n_fallback
         fluid_pairs = fluid[pairs.j]
@@ -186,7 +193,11 @@ class Stepper:
             n_removed=self.n_removed,
             observables=observables,
         )
-        self.check(record)
+        try:
+            self.check(record)
+        except SimulationFailure as failure:
+            failure.record = record  # the failing step belongs in the time series too
+            raise
         timer.lap("rest")
         return record
 
@@ -249,10 +260,19 @@ def run_steps(
     stops = sorted(set(pending) | {t_end})
     for stop in stops:
         while stepper.t < stop - 1e-12:
-            record = stepper.step(stepper.next_dt(stop))
-            records.append(record)
-            if on_step:
-                on_step(record)
+            try:
+                record = stepper.step(stepper.next_dt(stop))
+            except SimulationFailure as failure:
+                if failure.record is not None:
+                    _keep(failure.record, records, on_step)
+                raise
+            _keep(record, records, on_step)
         if on_snapshot and stop in pending:
             on_snapshot(stop, stepper.ps)
     return records
+
+
+def _keep(record: StepRecord, records: list[StepRecord], on_step) -> None:
+    records.append(record)
+    if on_step:
+        on_step(record)

@@ -8,6 +8,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from lagbench.config import build_config
@@ -70,7 +71,9 @@ def test_summary_keys_and_types(hydrostatic):
     assert params["scene_params"]["probe_rows"] == 3
     assert set(summary["stage_seconds"]) == set(STAGES)
     assert all(v >= 0 for v in summary["stage_seconds"].values())
-    assert {"bottom_pressure", "max_drift_l0"} <= set(summary["metrics"])
+    assert {"bottom_pressure", "max_drift_l0", "pressure_error_l2"} <= set(summary["metrics"])
+    # Measured 0.234 at t = 0.06 s (kernel, l0 = 0.0146): the column settles from p = 0.
+    assert 0.0 < summary["metrics"]["pressure_error_l2"] < 0.3
     assert all(v is None or isinstance(v, float) for v in summary["metrics"].values())
     assert {"python", "numpy", "scipy", "pyamg", "lagbench"} <= set(summary["versions"])
     assert isinstance(summary["machine"]["cpu_count"], int)
@@ -125,9 +128,11 @@ def test_a_failed_run_writes_what_it_has(failed):
     assert result.status.startswith("failed: pressure_blowup: ")
     summary = strict_json(out / "summary.json")
     assert summary["reason"] == "pressure_blowup" and summary["status"] == result.status
-    assert summary["steps"] == 0 and summary["metrics"] == {}
-    assert summary["metrics_error"]
-    assert (out / "timeseries.csv").read_text().startswith("step,t,dt,")
+    # The step that failed its checks is in the time series, with the pressure that
+    # failed them.
+    assert summary["steps"] == 1
+    series = pd.read_csv(out / "timeseries.csv")
+    assert len(series) == 1 and series["p_max"].iloc[0] > 1e-3 * 2864.52
     # The initial state and the state that failed the checks, for a look in ParaView.
     assert [s.label for s in result.snapshots] == ["initial", "final"]
     assert len(list((out / "snapshots").glob("*.vtp"))) == 2

@@ -12,6 +12,20 @@ weight is centred at the star point and frozen while differentiating (the "weigh
 squares" of Oñate et al.; derivatives of the polynomial, not of the weight). Centring and
 scaling keep A_i of order one whatever l0 is.
 
+``moving=true`` is the moving least squares of Lancaster & Salkauskas (1981): the weight
+moves with the evaluation point, w_j(x) = w(|x_j - x|), and the operators are the exact
+derivatives of the shape functions N_j(x) = p(x)^T A(x)^-1 w_j(x) p_j at x = x_i. With
+gamma = A^-1 p (so N_j = w_j gamma . p_j) and A gamma = p differentiated,
+
+    d_k gamma = A^-1 (d_k p - d_k A gamma)
+    lap gamma = A^-1 (lap p - lap A gamma - 2 sum_k d_k A d_k gamma)
+    d_k N_j   = d_k w_j gamma.p_j + w_j d_k gamma.p_j
+    lap N_j   = lap w_j gamma.p_j + 2 grad w_j . grad gamma.p_j + w_j lap gamma.p_j
+
+with grad w_j = -w'(r) r_ij / r and lap w_j = w''(r) + (d - 1) w'(r) / r (d w''(0) at the
+star point). Both variants reproduce the polynomials of the base exactly; they differ on
+every other field, and the moving one needs a weight with two derivatives.
+
 A cloud too small or too flat for the base (fewer points than monomials, or a moment
 matrix with reciprocal condition below ``rcond``) falls back to the next lower order; the
 count of such particles is reported by the stepper.
@@ -25,6 +39,7 @@ from functools import cache
 
 import numpy as np
 
+from ..errors import ConfigError
 from ..neighbors import NeighborList
 from ..registry import parse_spec_string
 from ..weights import WEIGHTS
@@ -76,14 +91,27 @@ class LeastSquares:
 
     weight: str = "wendland"
     rcond: float = 1e-8
+    moving: bool = False
+    """False: the weight frozen at the star point (weighted least squares); True: moving
+    least squares, derivatives of the weight included (module docstring)."""
 
     def __post_init__(self) -> None:
-        WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown names now
+        weight_class = WEIGHTS.get_class(parse_spec_string(self.weight)[0])  # refuse unknown
+        if self.moving and not hasattr(weight_class, "second_derivative"):
+            smooth = [
+                n for n in WEIGHTS.names() if hasattr(WEIGHTS.get_class(n), "second_derivative")
+            ]
+            raise ConfigError(
+                f"moving least squares needs a weight with two derivatives; {self.weight!r} "
+                f"has none (accepted: {', '.join(smooth)})"
+            )
     order = 1
     min_radius = 1.1
 
     def operators(self, pairs: NeighborList, l0: float) -> Operators:
-        return least_squares_operators(pairs, self.order, WEIGHTS.resolve(self.weight), self.rcond)
+        return least_squares_operators(
+            pairs, self.order, WEIGHTS.resolve(self.weight), self.rcond, self.moving
+        )
 
 
 @APPROXIMATIONS.register("mls1")
@@ -105,14 +133,18 @@ class QuadraticLeastSquares(LeastSquares):
     min_radius = 1.5
 
 
-def least_squares_operators(pairs: NeighborList, order: int, weight, rcond: float) -> Operators:
+def least_squares_operators(
+    pairs: NeighborList, order: int, weight, rcond: float, moving: bool = False
+) -> Operators:
     h = pairs.radius
-    ops = _fit(pairs, order, weight, rcond)
+    ops = _fit(pairs, order, weight, rcond, moving)
     lower = order - 1
     while lower >= 1 and not ops.valid.all():
         # Only the particles whose cloud failed are refitted at the lower order.
-        failed = ops.order < 0
-        fallback = _fit(pairs.subset(failed[pairs.i]), lower, weight, rcond)
+        failed = (ops.order < 0) & (pairs.counts > 0)
+        if not failed.any():
+            break
+        fallback = _fit(pairs.subset(failed[pairs.i]), lower, weight, rcond, moving)
         _substitute(ops, fallback, failed & fallback.valid)
         lower -= 1
     if not ops.valid.all():
@@ -128,22 +160,33 @@ def least_squares_operators(pairs: NeighborList, order: int, weight, rcond: floa
     return ops
 
 
-def _fit(pairs: NeighborList, order: int, weight, rcond: float) -> Operators:
+def _fit(pairs: NeighborList, order: int, weight, rcond: float, moving: bool) -> Operators:
     n, dim, h = pairs.n, pairs.rij.shape[1], pairs.radius
     P = monomials(pairs.rij / h, order)
     m = P.shape[1]
     w = weight(pairs.dist, h)
     w0 = weight.self_weight(h)
-    moments = pairs.sum((w[:, None, None] * P[:, :, None] * P[:, None, :]).reshape(-1, m * m))
-    A = np.asarray(moments).reshape(n, m, m)
+    upper_a, upper_b = np.triu_indices(m)
+    # A is symmetric: sum the upper triangle only, then mirror it. The products are formed
+    # monomial-major (rows of P^T are contiguous), which halves their cost.
+    columns = np.ascontiguousarray(P.T)
+    upper = pairs.sum((columns[upper_a] * columns[upper_b] * w).T)
+    A = np.empty((n, m, m))
+    A[:, upper_a, upper_b] = upper
+    A[:, upper_b, upper_a] = upper
     A[:, 0, 0] += w0  # the star point itself: P(0) = e_0
-    valid = _well_conditioned(A, pairs.counts + 1, m, rcond)
-    A[~valid] = np.eye(m)
-    T = derivative_targets(dim, order, h)
-    G = np.linalg.solve(A, np.broadcast_to(T, (n, m, T.shape[1])))
-    coef = w[:, None] * np.einsum("pm,pmk->pk", P, G[pairs.i])
-    coef[~valid[pairs.i]] = 0.0
-    value_self = np.where(valid, w0 * G[:, 0, 0], 0.0)
+    # Only clouds with enough points for the base are factorised: a caller that needs a
+    # few rows passes only their pairs, and the rest cost nothing.
+    enough = np.flatnonzero(pairs.counts + 1 >= m)
+    valid = np.zeros(n, dtype=bool)
+    inverse = np.zeros((n, m, m))
+    valid[enough], inverse[enough] = _conditioned_inverse(A[enough], rcond)
+    targets = derivative_targets(dim, order, h)
+    if moving:
+        coef = _moving_coefficients(pairs, P, w, inverse, targets, weight, order)
+    else:
+        coef = w[:, None] * np.matmul(P[:, None, :], (inverse @ targets)[pairs.i])[:, 0, :]
+    value_self = np.where(valid, w0 * inverse[:, 0, 0], 0.0)  # gamma_0, as P(0) = e_0
     lap = coef[:, 1 + dim] if order >= 2 else np.zeros(len(w))
     return Operators(
         pairs=pairs,
@@ -156,11 +199,71 @@ def _fit(pairs: NeighborList, order: int, weight, rcond: float) -> Operators:
     )
 
 
-def _well_conditioned(A: np.ndarray, cloud_size: np.ndarray, m: int, rcond: float) -> np.ndarray:
-    enough = cloud_size >= m
-    eig = np.linalg.eigvalsh(np.where(enough[:, None, None], A, np.eye(m)))
-    ratio = eig[:, 0] / np.maximum(eig[:, -1], np.finfo(float).tiny)
-    return enough & (ratio > rcond)
+def _moving_coefficients(pairs, P, w, inverse, targets, weight, order) -> np.ndarray:
+    """Columns value, d/dx_k, Laplacian of the moving least-squares shape functions of every
+    pair (module docstring), from the inverse moment matrices of the fixed fit."""
+    n, dim, h = pairs.n, pairs.rij.shape[1], pairs.radius
+    i, m = pairs.i, P.shape[1]
+    slope = weight.derivative(pairs.dist, h)
+    curve = weight.second_derivative(pairs.dist, h)
+    at_zero = float(weight.second_derivative(np.zeros(1), h)[0])
+    # w'(r) / r, with its limit w''(0) for coincident points (smooth weights: w'(0) = 0).
+    slope_over_r = np.divide(slope, pairs.dist, out=np.full_like(slope, at_zero),
+                             where=pairs.dist > 0)
+    grad_w = -slope_over_r[:, None] * pairs.rij
+    outer = (P[:, :, None] * P[:, None, :]).reshape(len(w), m * m)
+    dA = pairs.sum((grad_w[:, :, None] * outer[:, None, :]).reshape(len(w), -1))
+    dA = dA.reshape(n, dim, m, m)
+    gamma = inverse[:, :, 0]
+    rhs = targets[:, 1 : 1 + dim].T[None] - np.einsum("nkab,nb->nka", dA, gamma)
+    dgamma = np.einsum("nab,nkb->nka", inverse, rhs)
+    gamma_p = np.einsum("pm,pm->p", gamma[i], P)
+    dgamma_p = np.einsum("pkm,pm->pk", dgamma[i], P)
+    value = w * gamma_p
+    grad = grad_w * gamma_p[:, None] + w[:, None] * dgamma_p
+    lap = np.zeros(len(w))
+    if order >= 2:
+        lap_w = curve + (dim - 1) * slope_over_r
+        lap_A = pairs.sum(lap_w[:, None] * outer).reshape(n, m, m)
+        lap_A[:, 0, 0] += dim * at_zero  # the star point's own weight moves too
+        rhs = (
+            targets[:, 1 + dim][None]
+            - np.einsum("nab,nb->na", lap_A, gamma)
+            - 2.0 * np.einsum("nkab,nkb->na", dA, dgamma)
+        )
+        lap_gamma = np.einsum("nab,nb->na", inverse, rhs)
+        lap = (
+            lap_w * gamma_p
+            + 2.0 * np.einsum("pk,pk->p", grad_w, dgamma_p)
+            + w * np.einsum("pm,pm->p", lap_gamma[i], P)
+        )
+    return np.column_stack([value, grad, lap] if order >= 2 else [value, grad])
+
+
+def _conditioned_inverse(A: np.ndarray, rcond: float) -> tuple[np.ndarray, np.ndarray]:
+    """Which moment matrices have a reciprocal condition number above ``rcond``, and their
+    inverses (zero for the others).
+
+    The condition is measured in the 1-norm, 1 / (|A|_1 |A^-1|_1), the quantity LAPACK's
+    xGECON estimates; it is within a factor m of the 2-norm one, and it comes with the
+    inverse the fit needs anyway, at a third of the cost of an eigenvalue decomposition.
+    """
+    try:
+        inverse = np.linalg.inv(A)
+    except np.linalg.LinAlgError:
+        # Some matrix is exactly singular (a cloud on a line, say): invert the others. The
+        # LU factorisation that refused them gives them a zero determinant.
+        sign, _ = np.linalg.slogdet(A)
+        nonsingular = sign != 0
+        inverse = np.zeros_like(A)
+        inverse[nonsingular] = np.linalg.inv(A[nonsingular])
+    norm = np.abs(A).sum(axis=1).max(axis=1)
+    norm_inverse = np.abs(inverse).sum(axis=1).max(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = 1.0 / (norm * norm_inverse)
+    conditioned = np.isfinite(ratio) & (ratio > rcond)
+    inverse[~conditioned] = 0.0
+    return conditioned, inverse
 
 
 def _substitute(ops: Operators, other: Operators, rows: np.ndarray) -> None:

@@ -1,0 +1,130 @@
+"""Inviscid Taylor-Green vortex on the periodic unit square: a steady solution of Euler's
+equations (Taylor & Green 1937), the standard test of a particle method's pressure
+gradient with no free surface and no walls:
+
+    u = -U cos(2 pi x) sin(2 pi y),   v = U sin(2 pi x) cos(2 pi y),
+    p = -(rho U^2 / 4) (cos(4 pi x) + cos(4 pi y)).
+
+The particles move along the closed streamlines while the Eulerian field stays put, so the
+exact velocity of a particle is the field at its current position. Particles start on the
+nodes ((i + 1/2) l0, (j + 1/2) l0) of the box [0, 1)^2; neighbours are found with the
+periodic search of neighbors.py (minimum-image displacements, positions wrapped each step).
+
+No free surface (``free_surface=none``): the pressure is fixed only up to a constant, and
+the scene fixes it explicitly (``Setup.zero_mean_pressure``): the pressure system is bordered
+by the row p_0 = 0 and a uniform multiplier source (pressure.with_zero_mean), and p is then
+shifted to zero mean, as the exact p has over the square. Pinning one particle to p = 0
+without the multiplier was tried first and rejected: with the non-symmetric collocation
+matrix the pin's dropped equation becomes a point source that grew to p = 20 kPa at the pin
+by t = 0.16 s (l0 = 1/32, radius 3.1). Errors are taken about the mean all the same.
+
+Observables per step and metrics at t_end (over all particles, exact fields at the particle
+positions):
+``velocity_error_l2`` = ||u - u_exact|| / ||u_exact||; ``pressure_error_l2`` =
+||(p - mean p) - (p_exact - mean p_exact)|| / ||p_exact - mean p_exact||;
+``t_disorder``: the first time the velocity error exceeds ``disorder_threshold``
+(NaN if it never does within the run; when only the state that failed a step's checks
+exceeds it, the time of the last recorded step): the time until the particles spoil the
+vortex.
+
+Run defaults: g = 0; ``free_surface=none``; ``pressure=incompressible:clip_negative=false``
+(the pressure has both signs about its gauge, and alpha = 1e-6 1/Pa times p ~ 250 Pa would
+be as large as the Laplacian term); dt_max = 0.01 s so that the Courant number sets the step
+(dt = C l0 / U, proportional to l0, as the order study needs); l0 = 1/32; t_end = 0.1 s;
+``source=mixed:gamma=0`` (b = -dt div u*): with the density source the pressure swings
+between steps and the run blows up at t = 0.097 s (l0 = 1/32; the shearing lattice changes
+the number density by more than the physical O(dt^2) source of a step);
+``gradient=mls``, the consistent gradient: at t = 0.1 s, l0 = 1/32, the velocity error is
+0.0090 with it and 0.086 with the MPS gradient;
+``collision_distance = 0``: the flow squeezes the lattice at its hyperbolic stagnation points
+by exp(-2 pi U t), so neighbours come within 0.8 l0 at t = ln(1.25) / (2 pi U) = 0.036 s by
+design; with collisions on, the velocity error jumped 5-10 fold at t = 0.035-0.04 s at every
+l0 from 1/16 to 1/64.
+
+What ends the run (measured, l0 = 1/16-1/64): the same stretching. Along the other axis the
+spacing grows as l0 exp(2 pi U t); once it exceeds the radius, a cloud has no neighbours left
+along that axis, the quadratic fit degenerates and the pressure blows up, at
+t ~ ln(radius / l0) / (2 pi U): 0.118 s for radius 2.1 (measured blow-up 0.116-0.133 s),
+0.180 s for radius 3.1 (measured 0.19 s at l0 = 1/32), whatever l0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..particles import FLUID, ParticleSet, lattice
+from .base import SCENES, Setup
+
+
+def vortex_velocity(x: np.ndarray, U: float) -> np.ndarray:
+    a, b = 2 * np.pi * x[:, 0], 2 * np.pi * x[:, 1]
+    return np.stack([-U * np.cos(a) * np.sin(b), U * np.sin(a) * np.cos(b)], axis=1)
+
+
+def vortex_pressure(x: np.ndarray, U: float, rho: float) -> np.ndarray:
+    return -(rho * U**2 / 4) * (np.cos(4 * np.pi * x[:, 0]) + np.cos(4 * np.pi * x[:, 1]))
+
+
+def vortex_errors(ps: ParticleSet, U: float, rho: float) -> dict[str, float]:
+    u_exact = vortex_velocity(ps.position, U)
+    p_exact = vortex_pressure(ps.position, U, rho)
+    p_exact = p_exact - p_exact.mean()
+    p = ps.pressure - ps.pressure.mean()
+    return {
+        "velocity_error_l2": float(
+            np.linalg.norm(ps.velocity - u_exact) / np.linalg.norm(u_exact)
+        ),
+        "pressure_error_l2": float(np.linalg.norm(p - p_exact) / np.linalg.norm(p_exact)),
+    }
+
+
+@SCENES.register("taylor_green")
+@dataclass(frozen=True)
+class TaylorGreen:
+    velocity: float = 1.0
+    """U (m/s)."""
+    disorder_threshold: float = 0.1
+    """The velocity error (relative L2) that counts as spoilt, for ``t_disorder``."""
+
+    run_defaults = {
+        "t_end": 0.1, "g": 0.0, "l0": 1 / 32, "dt_max": 0.01, "free_surface": "none",
+        "pressure": "incompressible:clip_negative=false", "source": "mixed:gamma=0",
+        "gradient": "mls", "collision_distance": 0.0,
+    }
+
+    def build(self, config) -> Setup:
+        count = int(round(1.0 / config.l0))
+        if abs(count * config.l0 - 1.0) > 1e-9 or count < 8:
+            raise ConfigError(f"taylor_green needs l0 = 1/N with N >= 8, got l0 = {config.l0}")
+        U, rho = self.velocity, config.rho
+        ps = ParticleSet.block(lattice((count, count), config.l0, (config.l0 / 2,) * 2), FLUID)
+        ps.velocity = vortex_velocity(ps.position, U)
+        ps.pressure = vortex_pressure(ps.position, U, rho)
+
+        def observe(particles, fluid_neighbours):
+            return vortex_errors(particles, U, rho)
+
+        def metrics(series, particles):
+            errors = vortex_errors(particles, U, rho)
+            spoilt = series["t"][series["velocity_error_l2"] > self.disorder_threshold]
+            t_disorder = float(spoilt.iloc[0]) if len(spoilt) else float("nan")
+            if not len(spoilt) and errors["velocity_error_l2"] > self.disorder_threshold:
+                # The final state is past the threshold but not in the series: the step that
+                # failed its checks (a blow-up). It came right after the last recorded one.
+                t_disorder = float(series["t"].iloc[-1])
+            return {**errors, "t_disorder": t_disorder}
+
+        return Setup(
+            particles=ps,
+            gravity=np.zeros(2),
+            pressure_scale=rho * U**2 / 2,
+            fluid_lower=np.full(2, -np.inf),
+            fluid_upper=np.full(2, np.inf),
+            box=np.ones(2),
+            observe=observe,
+            metrics=metrics,
+            zero_mean_pressure=True,
+        )
