@@ -18,6 +18,7 @@ import contextlib
 import json
 import multiprocessing
 import os
+import signal
 import threading
 import time
 import traceback
@@ -69,12 +70,24 @@ def error_record(message: str) -> dict[str, Any]:
 
 
 @contextlib.contextmanager
-def _single_thread_environment() -> Iterator[None]:
+def _worker_start() -> Iterator[None]:
+    """What spawned workers inherit: one BLAS thread, and SIGINT ignored.
+
+    Ctrl-C reaches the whole process group. Workers that took it would each print a
+    traceback (from wherever they were, imports included) and then, being pool workers,
+    carry on with the next case; instead only the study process takes it, and it stops the
+    workers itself (:meth:`LocalExecutor.run`). An ignored signal stays ignored across the
+    exec of a spawned interpreter, which then installs no KeyboardInterrupt handler.
+    """
     saved = {name: os.environ.get(name) for name in THREAD_VARIABLES}
     os.environ.update(dict.fromkeys(THREAD_VARIABLES, "1"))
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
         yield
     finally:
+        if main and previous is not None:  # None: a handler not set from Python
+            signal.signal(signal.SIGINT, previous)
         for name, value in saved.items():
             if value is None:
                 os.environ.pop(name, None)
@@ -115,7 +128,7 @@ class LocalExecutor:
         # Spawned, not forked: a forked worker inherits the parent's BLAS thread pool, and
         # fork is unsafe in a process that has threads.
         context = multiprocessing.get_context("spawn")
-        with _single_thread_environment():
+        with _worker_start():
             pool = ProcessPoolExecutor(min(self.workers, len(tasks)), mp_context=context,
                                        initializer=_watch_parent, initargs=(os.getpid(),))
             # Every worker process starts during these submits, inside the environment.
@@ -127,11 +140,10 @@ class LocalExecutor:
             clean = True
         finally:
             if not clean:
-                # Interrupted (Ctrl-C) or abandoned: stop the running cases now. A pool worker
-                # survives a KeyboardInterrupt (it reports it and takes the next case), and
-                # the interpreter's exit would wait for that case to finish. The unfinished
-                # cases have no summary.json and run again next time. (_processes is
-                # private; Python 3.14's terminate_workers() is the public form.)
+                # Interrupted (Ctrl-C) or abandoned: stop the running cases now, or the
+                # interpreter's exit would wait for them to finish. The unfinished cases
+                # have no summary.json and run again next time. (_processes is private;
+                # Python 3.14's terminate_workers() is the public form.)
                 for process in list(getattr(pool, "_processes", {}).values()):
                     process.terminate()
             pool.shutdown(wait=clean, cancel_futures=True)
