@@ -8,9 +8,6 @@ from pathlib import Path
 import pytest
 
 from lagbench.cli import main
-from lagbench.config import STRATEGY_FAMILIES, build_config
-from lagbench.registry import parse_spec_string
-from lagbench.scenes import SCENES
 from lagbench.study import CONFIRM_ABOVE, StudyFileError, expand, load_study, parse_study
 from lagbench.study.cases import count_cases, parameter_value, sweep_points
 
@@ -165,30 +162,14 @@ grid = { l0 = [0.0146, 0.0292] }
     assert shared[0].label("beta") == "beta=0.95" and shared[0].label("l0") == "l0=0.0146"
 
 
-def _registered(value) -> bool:
-    name = parse_spec_string(value)[0] if isinstance(value, str) else None
-    return any(name in registry.names() for registry in STRATEGY_FAMILIES.values())
-
-
-@pytest.mark.parametrize("name", ["seed_dam_break", "convergence", "stability"])
-def test_shipped_studies_build_every_case_this_branch_can(name):
-    """Every case whose scene and strategies are registered builds; the others are named
-    only with strategies and scenes other branches add (galerkin, the verification scenes),
-    so that the file is checked as far as the code allows and fully once they land."""
+@pytest.mark.parametrize("name, distinct", [
+    ("seed_dam_break", 11), ("convergence", 300), ("stability", 58)])
+def test_shipped_studies_build_every_case(name, distinct):
+    """Every case's configuration and scene builds, so `lagbench study` accepts the file."""
     spec = load_study(STUDIES / f"{name}.toml")
-    checked = 0
-    for sweep in spec.sweeps:
-        for scene in sweep.scenes:
-            for point in sweep_points(sweep):
-                overrides = {**spec.base, **sweep.set, **point}
-                strategies = {k: v for k, v in overrides.items() if k in STRATEGY_FAMILIES}
-                if scene not in SCENES.names() or not all(map(_registered, strategies.values())):
-                    assert scene in {"poisson_mms", "elliptical_drop", "taylor_green"} or \
-                        "galerkin" in strategies.values(), (scene, overrides)
-                    continue
-                build_config(scene, overrides)
-                checked += 1
-    assert checked > 0
+    cases = expand(spec)
+    assert len(cases) == distinct
+    assert all(case.particles > 0 for case in cases)
     assert count_cases(spec) <= CONFIRM_ABOVE  # runs without --yes
 
 
