@@ -51,8 +51,8 @@ def fitted_order(l0: np.ndarray, error: np.ndarray) -> float:
     return float(np.polyfit(np.log(l0[good]), np.log(error[good]), 1)[0])
 
 
-def _panels(n: int, title: str, width: float = 5.0) -> tuple[Figure, list]:
-    ncols = min(n, 2)
+def _panels(n: int, title: str, width: float = 5.0, ncols: int = 2) -> tuple[Figure, list]:
+    ncols = min(n, ncols)
     nrows = math.ceil(n / ncols)
     fig = Figure(figsize=(width * ncols, 3.9 * nrows), layout="constrained")
     axes = list(fig.subplots(nrows, ncols, squeeze=False).ravel())
@@ -107,14 +107,21 @@ def convergence_figures(table: pd.DataFrame, metrics: list[str]) -> list:
             names = error_metrics(pd.concat(series), metrics)[:MAX_PANELS]
             if not names:
                 continue
-            fig, axes = _panels(len(names), f"{scene}, sweep {group!r}: error against l0")
+            # Many series: one panel a row, each with its legend (the orders differ per
+            # metric) beside it rather than over the lines.
+            many = len(series) > 5
+            fig, axes = _panels(len(names), f"{scene}, sweep {group!r}: error against l0",
+                                width=11.0 if many else 5.0, ncols=1 if many else 2)
             for ax, name in zip(axes, names, strict=True):
-                for s in series:
+                for k, s in enumerate(series):
                     mean = s.assign(e=errors_of(s, name)).groupby("l0")["e"].mean()
                     order = fitted_order(mean.index.to_numpy(float), mean.to_numpy(float))
-                    ax.loglog(mean.index, mean.values, "o-",
+                    ax.loglog(mean.index, mean.values, f"{'osD^v'[k // 10 % 5]}-C{k % 10}",
                               label=f"{s['label'].iloc[0]} (order {order:.2f})")
-                _finish(ax, "l0", name, 7)
+                ax.xaxis.set_minor_formatter(NullFormatter())
+                _finish(ax, "l0", name, None if many else 7)
+                if many:
+                    ax.legend(fontsize=6, loc="center left", bbox_to_anchor=(1.01, 0.5))
             figures.append((f"{scene}: convergence of the {group!r} sweep; the order is the "
                             "least-squares slope of log error against log l0.", fig))
     return figures
