@@ -26,6 +26,8 @@ PAPER_PEAK_PA = 21492.0
 PAPER_PEAK_T = 0.8
 """The seed paper's pressure peak (Section 9): 21,492 Pa near t = 0.8 s."""
 MAX_PANELS = 4
+WRAP = 30
+LABELLED = 16
 STATUS_COLOURS = {"ok": "tab:green", "error": "black", "not_run": "0.8"}
 FAILURE_PALETTE = ("tab:red", "tab:orange", "tab:purple", "tab:brown", "tab:pink",
                    "tab:olive", "tab:cyan", "tab:blue")
@@ -255,30 +257,43 @@ def snapshot_figures(table: pd.DataFrame, study_dir: Path) -> list:
 
 
 def stability_figure(table: pd.DataFrame) -> list:
-    """One row of squares per sweep group, a square per case, coloured by how it ended."""
+    """Squares coloured by how each case ended, a block per sweep group. A group of more
+    than ``LABELLED`` cases wraps at ``WRAP`` squares a row and goes unlabelled (the table
+    under the figure names every case that did not finish)."""
     reasons = list(dict.fromkeys(table["reason"]))
     failures = [r for r in reasons if r not in STATUS_COLOURS]
     colours = dict(STATUS_COLOURS)
     colours.update({r: FAILURE_PALETTE[k % len(FAILURE_PALETTE)]
                     for k, r in enumerate(failures)})
     groups = groups_of(table)
-    widest = max(len(_in_group(table, g)) for g in groups)
-    fig = Figure(figsize=(max(7.0, 0.8 * widest + 2.5), 1.6 + 1.25 * len(groups)),
-                 layout="constrained")
-    axes = fig.subplots(len(groups), 1, squeeze=False).ravel()
-    for ax, group in zip(axes, groups, strict=True):
-        rows = _in_group(table, group, full=True)
-        x = np.arange(len(rows))
-        ax.scatter(x, np.zeros_like(x), s=260, marker="s",
+    blocks = [_in_group(table, g, full=True) for g in groups]
+    labelled = [len(rows) <= LABELLED for rows in blocks]
+    lines = [math.ceil(len(rows) / WRAP) for rows in blocks]
+    columns = min(max(len(rows) for rows in blocks), WRAP)
+    width = 0.8 * columns + 2.5 if all(labelled) else 0.45 * columns + 2.0
+    heights = [0.45 * n + (1.1 if named else 0.5) for n, named in zip(lines, labelled,
+                                                                         strict=True)]
+    fig = Figure(figsize=(min(max(7.0, width), 16.0), 1.4 + sum(heights)), layout="constrained")
+    axes = fig.subplots(len(groups), 1, squeeze=False,
+                        gridspec_kw={"height_ratios": heights}).ravel()
+    for ax, group, rows, named in zip(axes, groups, blocks, labelled, strict=True):
+        k = np.arange(len(rows))
+        x, y = k % WRAP, -(k // WRAP)
+        ax.scatter(x, y, s=220 if named else 90, marker="s",
                    c=[colours[r] for r in rows["reason"]])
-        for k, (_, row) in enumerate(rows.iterrows()):
-            if row["reason"] not in ("ok", "not_run", "error") and pd.notna(row["t_reached"]):
-                ax.annotate(f"{row['t_reached']:.3g} s", (k, 0), xytext=(12, 0),
-                            textcoords="offset points", va="center", fontsize=6)
-        ax.set_xticks(x, rows["label"], rotation=30, ha="right", fontsize=6)
+        if named:
+            for xk, (_, row) in zip(x, rows.iterrows(), strict=True):
+                if row["reason"] not in ("ok", "not_run", "error") and pd.notna(row["t_reached"]):
+                    ax.annotate(f"{row['t_reached']:.3g} s", (xk, 0), xytext=(12, 0),
+                                textcoords="offset points", va="center", fontsize=6)
+            ax.set_xticks(x, rows["label"], rotation=30, ha="right", fontsize=6)
+        else:
+            ax.set_xticks([])
         ax.set_yticks([])
-        ax.set_xlim(-0.7, max(widest, 1) - 0.3)
-        ax.set_title(f"sweep {group!r}", fontsize=9, loc="left")
+        ax.set_xlim(-0.7, columns - 0.3)
+        ax.set_ylim(y.min() - 0.6, 0.6)
+        ax.set_title(f"sweep {group!r}" + ("" if named else f" ({len(rows)} cases)"),
+                     fontsize=9, loc="left")
     for reason in reasons:
         axes[0].scatter([], [], marker="s", c=colours[reason], label=reason)
     fig.legend(loc="outside lower center", fontsize=7, ncols=min(len(reasons), 4))
