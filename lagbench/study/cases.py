@@ -54,10 +54,12 @@ class Case:
     @property
     def cost(self) -> float:
         """A rough relative cost for scheduling the longest cases first: particles times
-        steps (t_end over a Courant step, which scales with l0)."""
+        steps, the steps t_end over the smaller of dt_max and a Courant step at 1 m/s."""
         if self.config is None:
             return 0.0
-        return max(self.particles, 1) * self.config.t_end / self.config.l0
+        config = self.config
+        step = min(config.dt_max, config.courant * config.l0)
+        return max(self.particles, 1) * config.t_end / step
 
     def label(self, group: str | None = None, hide: tuple[str, ...] = ()) -> str:
         """``approximation=kernel, beta=0.9``: what ``group`` (default: the first) varied

@@ -284,14 +284,14 @@ def stability_figure(table: pd.DataFrame) -> list:
         if named:
             for xk, (_, row) in zip(x, rows.iterrows(), strict=True):
                 if row["reason"] not in ("ok", "not_run", "error") and pd.notna(row["t_reached"]):
-                    ax.annotate(f"{row['t_reached']:.3g} s", (xk, 0), xytext=(12, 0),
-                                textcoords="offset points", va="center", fontsize=6)
+                    ax.annotate(f"{row['t_reached']:.3g} s", (xk, 0), xytext=(0, 9),
+                                textcoords="offset points", ha="center", fontsize=6)
             ax.set_xticks(x, rows["label"], rotation=30, ha="right", fontsize=6)
         else:
             ax.set_xticks([])
         ax.set_yticks([])
         ax.set_xlim(-0.7, columns - 0.3)
-        ax.set_ylim(y.min() - 0.6, 0.6)
+        ax.set_ylim(y.min() - 0.6, 0.9)  # room above a square for its failure time
         ax.set_title(f"sweep {group!r}" + ("" if named else f" ({len(rows)} cases)"),
                      fontsize=9, loc="left")
     for reason in reasons:
