@@ -19,20 +19,26 @@ from .particles import FLUID, ParticleSet
 
 def collide(
     ps: ParticleSet, l0: float, dt: float, distance: float, restitution: float,
-    box: np.ndarray | None = None,
+    box: np.ndarray | None = None, candidates: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> int:
     """Apply collisions in place; return how many pairs collided. ``box``: periodic lengths
-    (pairs across the box faces collide too, with the minimum-image normal)."""
+    (pairs across the box faces collide too, with the minimum-image normal).
+    ``candidates``: pairs (i, j), i < j, known to hold every pair now closer than
+    ``distance`` x l0 (the stepper's neighbour list, when no particle has moved far since
+    it was built); without them a fresh search is made."""
     if distance <= 0:
         return 0
-    if box is not None:
-        tree = cKDTree(wrap(ps.position, box), boxsize=box)
+    if candidates is None:
+        if box is not None:
+            tree = cKDTree(wrap(ps.position, box), boxsize=box)
+        else:
+            tree = cKDTree(ps.position)
+        pairs = tree.query_pairs(distance * l0, output_type="ndarray")
+        i, j = pairs[:, 0], pairs[:, 1]
     else:
-        tree = cKDTree(ps.position)
-    pairs = tree.query_pairs(distance * l0, output_type="ndarray")
-    if len(pairs) == 0:
+        i, j = candidates
+    if len(i) == 0:
         return 0
-    i, j = pairs[:, 0], pairs[:, 1]
     fluid_i, fluid_j = ps.kind[i] == FLUID, ps.kind[j] == FLUID
     keep = fluid_i | fluid_j
     i, j, fluid_i, fluid_j = i[keep], j[keep], fluid_i[keep], fluid_j[keep]
@@ -40,6 +46,11 @@ def collide(
     if box is not None:
         rij -= box * np.round(rij / box)
     dist = np.maximum(np.linalg.norm(rij, axis=1), 1e-12 * l0)
+    if candidates is not None:
+        close = dist < distance * l0
+        i, j, fluid_i, fluid_j, rij, dist = (
+            a[close] for a in (i, j, fluid_i, fluid_j, rij, dist)
+        )
     normal = rij / dist[:, None]
     approach = np.einsum("kd,kd->k", ps.velocity[j] - ps.velocity[i], normal)
     hit = approach < 0

@@ -169,8 +169,15 @@ class Stepper:
         ps.position[fluid] += dt * velocity[fluid]
         ps.velocity = velocity
         ps.pressure = p
+        # The pairs found at r* hold every pair now closer than the collision distance as
+        # long as no particle moved more than half the gap to the search radius since r*.
+        shift = np.sqrt(((ps.position - r_star) ** 2).sum(axis=1)).max() if ps.n else 0.0
+        reach = cfg.collision_distance * self.l0 + 2 * shift
+        upper = pairs.i < pairs.j
+        candidates = (pairs.i[upper], pairs.j[upper]) if reach < self.re else None
         collide(
-            ps, self.l0, dt, cfg.collision_distance, cfg.collision_restitution, self.setup.box
+            ps, self.l0, dt, cfg.collision_distance, cfg.collision_restitution, self.setup.box,
+            candidates,
         )
         if self.setup.box is not None:
             ps.position[fluid] = wrap(ps.position[fluid], self.setup.box)

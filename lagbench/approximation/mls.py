@@ -166,26 +166,25 @@ def _fit(pairs: NeighborList, order: int, weight, rcond: float, moving: bool) ->
     m = P.shape[1]
     w = weight(pairs.dist, h)
     w0 = weight.self_weight(h)
-    upper_a, upper_b = np.triu_indices(m)
-    # A is symmetric: sum the upper triangle only, then mirror it. The products are formed
-    # monomial-major (rows of P^T are contiguous), which halves their cost.
-    columns = np.ascontiguousarray(P.T)
-    upper = pairs.sum((columns[upper_a] * columns[upper_b] * w).T)
-    A = np.empty((n, m, m))
-    A[:, upper_a, upper_b] = upper
-    A[:, upper_b, upper_a] = upper
-    A[:, 0, 0] += w0  # the star point itself: P(0) = e_0
     # Only clouds with enough points for the base are factorised: a caller that needs a
-    # few rows passes only their pairs, and the rest cost nothing.
-    enough = np.flatnonzero(pairs.counts + 1 >= m)
+    # few rows passes only their pairs, and the rest cost nothing. Their clouds are padded
+    # to a common size, so that moments and coefficients are batched matrix products.
+    rows = np.flatnonzero(pairs.counts + 1 >= m)
+    index, inside = _padded_clouds(pairs, rows)
+    weighted = P[index] * np.where(inside, w[index], 0.0)[..., None]  # w_j P_j, zero padding
+    A = np.matmul(np.swapaxes(weighted, 1, 2), P[index])
+    A[:, 0, 0] += w0  # the star point itself: P(0) = e_0
+    conditioned, row_inverse = _conditioned_inverse(A, rcond)
     valid = np.zeros(n, dtype=bool)
+    valid[rows] = conditioned
     inverse = np.zeros((n, m, m))
-    valid[enough], inverse[enough] = _conditioned_inverse(A[enough], rcond)
+    inverse[rows] = row_inverse
     targets = derivative_targets(dim, order, h)
     if moving:
         coef = _moving_coefficients(pairs, P, w, inverse, targets, weight, order)
     else:
-        coef = w[:, None] * np.matmul(P[:, None, :], (inverse @ targets)[pairs.i])[:, 0, :]
+        coef = np.zeros((len(w), targets.shape[1]))
+        coef[index[inside]] = np.matmul(weighted, row_inverse @ targets)[inside]
     value_self = np.where(valid, w0 * inverse[:, 0, 0], 0.0)  # gamma_0, as P(0) = e_0
     lap = coef[:, 1 + dim] if order >= 2 else np.zeros(len(w))
     return Operators(
@@ -197,6 +196,15 @@ def _fit(pairs: NeighborList, order: int, weight, rcond: float, moving: bool) ->
         valid=valid,
         order=np.where(valid, order, -1).astype(np.int8),
     )
+
+
+def _padded_clouds(pairs: NeighborList, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pair indices of the clouds of ``rows``, one row each, padded to the largest cloud
+    (``index``, padding points at pair 0), and which entries are real pairs (``inside``)."""
+    counts = pairs.counts[rows]
+    slots = np.arange(int(counts.max()) if len(rows) else 0)
+    inside = slots < counts[:, None]
+    return np.where(inside, pairs.indptr[rows, None] + slots, 0), inside
 
 
 def _moving_coefficients(pairs, P, w, inverse, targets, weight, order) -> np.ndarray:
