@@ -94,6 +94,8 @@ class GalerkinP1:
 
     rowwise = False
     """Its rows come from a triangulation of the whole cloud, not from per-row fits."""
+    periodic = False
+    """A Delaunay triangulation of the particles does not wrap around a periodic box."""
 
     def check(self, approximation) -> None:
         """Any approximation: the Laplacian's own base is the linear hat functions; the

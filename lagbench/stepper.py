@@ -22,7 +22,7 @@ import numpy as np
 
 from .approximation import Calibration, KernelMPS
 from .collision import collide
-from .errors import SimulationFailure
+from .errors import ConfigError, SimulationFailure
 from .laplacian import pressure_stencil
 from .neighbors import find_neighbors, wrap
 from .particles import FLUID, ParticleSet
@@ -90,6 +90,11 @@ class Stepper:
         self.calib, self.n0, self.lattice_count = calib, calib.n0, calib.neighbours
         self.timer = StageTimer()
         self.n_removed = 0
+        if setup.box is not None and not getattr(self.laplacian, "periodic", True):
+            raise ConfigError(
+                f"laplacian {self.laplacian.name!r} does not support the periodic box of scene "
+                f"{config.scene!r}; use collocation"
+            )
         self._masks()
         self.row_kernel = KernelMPS()
         self.fallback_total = 0

@@ -187,3 +187,12 @@ def test_periodic_operators_see_across_the_box():
     face = np.any((x < 2 * l0) | (x > 1 - 2 * l0), axis=1)
     assert pairs.counts.min() == pairs.counts.max() == 12
     assert error[face].max() < 1.2 * error[~face].max() < 0.02
+
+
+def test_galerkin_on_a_periodic_scene_is_refused_before_running():
+    from lagbench.errors import ConfigError
+    from lagbench.simulation import build_stepper
+
+    config = build_config("taylor_green", {"laplacian": "galerkin", "approximation": "mls1"})
+    with pytest.raises(ConfigError, match="does not support the periodic box.*use collocation"):
+        build_stepper(config)
