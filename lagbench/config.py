@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any, get_type_hints
 
 from .approximation import APPROXIMATIONS
-from .errors import ConfigError
+from .errors import ConfigError, UnsupportedConfiguration
 from .free_surface import FREE_SURFACE
 from .gradient import GRADIENTS
 from .laplacian import LAPLACIANS
@@ -97,8 +97,13 @@ def accepted_keys(scene: str) -> list[str]:
     return base + list(SCENES.parameters(scene))
 
 
-def build_config(scene: str, overrides: dict[str, Any] | None = None) -> RunConfig:
-    """Resolve a scene's configuration with overrides (values may be command-line text)."""
+def build_config(
+    scene: str, overrides: dict[str, Any] | None = None, check_support: bool = True
+) -> RunConfig:
+    """Resolve a scene's configuration with overrides (values may be command-line text).
+
+    ``check_support=False`` skips the checks that raise UnsupportedConfiguration, for a
+    study that records such a case as failed instead of refusing its file."""
     scene_cls = SCENES.get_class(scene)
     hints = get_type_hints(RunConfig)
     run_fields = {f.name for f in dataclasses.fields(RunConfig)} - {"scene", "scene_params"}
@@ -124,7 +129,7 @@ def build_config(scene: str, overrides: dict[str, Any] | None = None) -> RunConf
     config = dataclasses.replace(config, scene_params=dataclasses.asdict(scene_obj))
     object.__setattr__(config, "_resolved", resolved)
     object.__setattr__(config, "_scene", scene_obj)
-    _validate_combination(config)
+    _validate_combination(config, check_support)
     return config
 
 
@@ -163,13 +168,13 @@ def _resolve_strategies(config: RunConfig, extra: dict[str, dict[str, Any]]) -> 
     return resolved
 
 
-def _validate_combination(config: RunConfig) -> None:
+def _validate_combination(config: RunConfig, check_support: bool) -> None:
     approximation = config.strategy("approximation")
     laplacian = config.strategy("laplacian")
     if hasattr(laplacian, "check"):
         laplacian.check(approximation)
-    if config.radius < approximation.min_radius:
-        raise ConfigError(
+    if check_support and config.radius < approximation.min_radius:
+        raise UnsupportedConfiguration(
             f"radius {config.radius} l0 is too small for approximation {approximation.name!r}: "
             f"its lattice cloud needs radius >= {approximation.min_radius} l0"
         )

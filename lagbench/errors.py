@@ -9,6 +9,14 @@ class ConfigError(LagbenchError, ValueError):
     """A scene, strategy, parameter or command-line value that cannot be used."""
 
 
+class UnsupportedConfiguration(ConfigError):
+    """Well-formed input that the chosen method cannot carry: a radius too small for the
+    approximation's base, a periodic box for a Laplacian that triangulates the particles.
+    ``lagbench run`` refuses it like any bad input (exit 2); a study records it as its case's
+    failure (``failed: unsupported: ...``), so a stability map can show where a method
+    stops being defined."""
+
+
 class SimulationFailure(LagbenchError):
     """A run that stopped for a named numerical reason.
 

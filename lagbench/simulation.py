@@ -24,7 +24,7 @@ from .output.folder import OutputExistsError
 from .output.progress import ProgressLine
 from .particles import FLUID, ParticleSet
 from .scenes.base import Setup
-from .stepper import StageTimer, Stepper, StepRecord, run_steps
+from .stepper import STAGES, StageTimer, Stepper, StepRecord, run_steps
 
 NUMERICAL_ERRORS = (np.linalg.LinAlgError, FloatingPointError, ZeroDivisionError)
 """Errors that mean the numbers went bad, not the code: the stepper should turn them into
@@ -41,8 +41,9 @@ class RunResult:
     reason: str | None
     detail: str | None
     timeseries: pd.DataFrame
-    particles: ParticleSet
-    """The final state (after a failure: the state that failed the checks)."""
+    particles: ParticleSet | None
+    """The final state (after a failure: the state that failed the checks; None for a
+    configuration refused before it was built, see :func:`refused`)."""
     snapshots: list[Snapshot]
     metrics: dict
     metrics_error: str | None
@@ -175,6 +176,19 @@ def simulate_static(
     )
 
 
+def refused(config: RunConfig, error: ConfigError) -> RunResult:
+    """The result of a configuration the method cannot carry (UnsupportedConfiguration):
+    failed before its first step, reason ``unsupported``, nothing computed."""
+    detail = str(error)
+    return RunResult(
+        config=config, status=f"failed: unsupported: {detail}", reason="unsupported",
+        detail=detail, timeseries=records_to_frame([]), particles=None, snapshots=[],
+        metrics={}, metrics_error="not run: unsupported configuration",
+        stage_seconds=dict.fromkeys(STAGES, 0.0), steps=0, t_reached=0.0, wall_time_s=0.0,
+        n_fluid=0, n_solid=0,
+    )
+
+
 def scene_metrics(
     setup: Setup, series: pd.DataFrame, particles: ParticleSet, status: str
 ) -> tuple[dict, str | None]:
@@ -225,6 +239,6 @@ def run(
 
 
 __all__ = [
-    "OutputExistsError", "RunResult", "build_stepper", "run", "scene_metrics", "simulate",
-    "simulate_static",
+    "OutputExistsError", "RunResult", "build_stepper", "refused", "run", "scene_metrics",
+    "simulate", "simulate_static",
 ]

@@ -22,7 +22,7 @@ import numpy as np
 
 from .approximation import Calibration, KernelMPS
 from .collision import collide
-from .errors import ConfigError, SimulationFailure
+from .errors import SimulationFailure, UnsupportedConfiguration
 from .laplacian import pressure_stencil
 from .neighbors import find_neighbors, wrap
 from .particles import FLUID, ParticleSet
@@ -91,7 +91,7 @@ class Stepper:
         self.timer = StageTimer()
         self.n_removed = 0
         if setup.box is not None and not getattr(self.laplacian, "periodic", True):
-            raise ConfigError(
+            raise UnsupportedConfiguration(
                 f"laplacian {self.laplacian.name!r} does not support the periodic box of scene "
                 f"{config.scene!r}; use collocation"
             )

@@ -48,9 +48,6 @@ BAD = {
                          ["'approximation'", "'rbf'", "accepted:"]),
     "unknown strategy parameter": (GOOD + '[[sweep]]\ngrid = { "approximation.order" = [3] }\n',
                                    ["'approximation.order'", "accepted: weight"]),
-    "radius too small for the base": (
-        GOOD.replace('"kernel"', '"mls2"') + "[[sweep]]\ngrid = { radius = [2.1, 1.2] }\n",
-        ["'radius'", "radius >= 1.5"]),
     "spacing too coarse for the scene": (GOOD + "[[sweep]]\ngrid = { l0 = [0.2] }\n",
                                          ["l0=0.2", "fewer than 2 spacings"]),
     "not TOML": ("[study\n", ["not valid TOML"]),
@@ -163,7 +160,7 @@ grid = { l0 = [0.0146, 0.0292] }
 
 
 @pytest.mark.parametrize("name, distinct", [
-    ("seed_dam_break", 11), ("convergence", 292), ("stability", 58)])
+    ("seed_dam_break", 11), ("convergence", 292), ("stability", 62)])
 def test_shipped_studies_build_every_case(name, distinct):
     """Every case's configuration and scene builds, so `lagbench study` accepts the file."""
     spec = load_study(STUDIES / f"{name}.toml")

@@ -294,3 +294,22 @@ def test_ctrl_c_stops_the_running_cases_at_once_and_keeps_the_table(tmp_path):
     assert study.returncode == 130 and err.strip() == "lagbench: interrupted"
     table = pd.read_csv(out / "results.csv")
     assert len(table) == 2 and set(table.reason) <= {"ok", "not_run"}
+
+
+def test_a_case_the_method_cannot_carry_is_a_failed_case_not_a_bad_file(tmp_path):
+    """A radius below the base's minimum: `lagbench run` refuses it (exit 2), a study
+    records it as `failed: unsupported` and runs the rest; a rerun leaves it alone."""
+    path = write(tmp_path, TINY + """
+[[sweep]]
+grid = { approximation = ["mls2"], radius = [1.2, 2.1] }
+""")
+    out = tmp_path / "out"
+    assert main(["study", str(path), "--out", str(out)]) == 0
+    table = pd.read_csv(out / "results.csv")
+    status = dict(zip(table["radius"], table["status"], strict=True))
+    assert status[2.1] == "ok"
+    assert status[1.2].startswith("failed: unsupported: radius 1.2 l0 is too small")
+    assert set(table["reason"]) == {"ok", "unsupported"}
+    before = summaries(out)
+    assert main(["study", str(path), "--out", str(out)]) == 0
+    assert summaries(out) == before

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..config import STRATEGY_FAMILIES, RunConfig, build_config
-from ..errors import ConfigError
+from ..errors import ConfigError, UnsupportedConfiguration
 from ..output import json_safe
 from ..simulation import build_stepper
 from .studyfile import StudySpec, Sweep
@@ -144,6 +144,10 @@ def expand(spec: StudySpec, confirm: bool = False, check_scenes: bool = True) ->
 def _build(spec: StudySpec, sweep: Sweep, scene: str, overrides: dict[str, Any]) -> RunConfig:
     try:
         return build_config(scene, overrides)
+    except UnsupportedConfiguration:
+        # Well-formed, but beyond what the method can carry: a case that fails when it runs
+        # (executors.run_case records it), not an error in the file.
+        return build_config(scene, overrides, check_support=False)
     except ConfigError as exc:
         where = f"{sweep.where}, scene {scene!r}, key {_culprit(scene, overrides)!r}"
         raise spec.error(where, str(exc)) from None
@@ -152,6 +156,8 @@ def _build(spec: StudySpec, sweep: Sweep, scene: str, overrides: dict[str, Any])
 def _check_scene(spec: StudySpec, sweep: Sweep, config: RunConfig, overrides) -> int:
     try:
         built = build_stepper(config)
+    except UnsupportedConfiguration:
+        return 0
     except ConfigError as exc:
         values = ", ".join(f"{k}={v}" for k, v in overrides.items())
         raise spec.error(f"{sweep.where}, scene {config.scene!r} ({values})", str(exc)) from None

@@ -29,10 +29,10 @@ from pathlib import Path
 from typing import Any
 
 from ..config import build_config
-from ..errors import ConfigError
+from ..errors import ConfigError, UnsupportedConfiguration
 from ..output.atomic import atomic_write_text
 from ..output.folder import RunFolder
-from ..simulation import run
+from ..simulation import refused, run
 
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                     "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
@@ -48,8 +48,15 @@ def run_case(task: dict[str, Any]) -> dict[str, Any]:
     with contextlib.suppress(OSError):  # run() below says what is wrong with the folder
         (path / ERROR_FILE).unlink(missing_ok=True)
     try:
-        config = build_config(task["scene"], task["overrides"])
-        result = run(config, path, progress=False, overwrite=True)
+        try:
+            config = build_config(task["scene"], task["overrides"])
+            result = run(config, path, progress=False, overwrite=True)
+        except UnsupportedConfiguration as exc:
+            # A case the method cannot carry is a finished case that failed before its
+            # first step: it is written like any failed run, and not tried again.
+            config = build_config(task["scene"], task["overrides"], check_support=False)
+            result = refused(config, exc)
+            RunFolder(path).write(result)
         return {"status": result.status, "reason": result.reason,
                 "wall_time_s": time.perf_counter() - start}
     except Exception as exc:  # recorded for the table; the study goes on
