@@ -57,6 +57,11 @@ class RunConfig:
     g: float = 9.81
     p_limit: float = 50.0
     """Pressure blow-up bound, in units of the scene's hydrostatic pressure scale."""
+    energy_limit: float = 0.5
+    """Energy growth bound: the fluid's kinetic plus potential energy may not rise above its
+    initial value by more than this times the scene's energy scale (the larger of the
+    initial kinetic energy and the potential energy of the column's height); an inviscid
+    run can only lose energy, so growth is an instability (``energy_growth``)."""
     collision_distance: float = 0.8
     """Pairs closer than this (in l0) collide inelastically after each step; 0 is off."""
     collision_restitution: float = 0.2
@@ -88,7 +93,9 @@ class RunConfig:
         return out
 
 
-POSITIVE_KEYS = ("l0", "radius", "courant", "dt_max", "dt_min", "t_end", "rho", "p_limit")
+POSITIVE_KEYS = (
+    "l0", "radius", "courant", "dt_max", "dt_min", "t_end", "rho", "p_limit", "energy_limit",
+)
 
 
 def accepted_keys(scene: str) -> list[str]:

@@ -22,7 +22,8 @@ class SimulationFailure(LagbenchError):
 
     ``reason`` is a short machine-readable tag (``pressure_blowup``, ``nan``,
     ``unconverged_solve``, ``degenerate_cloud``, ``particle_escaped``,
-    ``timestep_collapse``); ``detail`` says what was seen.
+    ``timestep_collapse``, ``energy_growth``, ``unsupported``); ``detail`` says what was
+    seen.
     """
 
     def __init__(self, reason: str, detail: str):
