@@ -131,7 +131,8 @@ def pressure_stencil(
 
     if approximation.order == 0:
         # A kernel family's own rows are M-matrix rows on any cloud: nothing to hand over.
-        ops = approximation.operators(cloud, l0)
+        same = kernel_ops is not None and approximation == KernelMPS()
+        ops = kernel_ops if same else approximation.operators(cloud, l0)
         return ops, laplacian.stencil(ops, l0), None
     kernel_rows = laplacian.kernel_rows(cloud, lattice_count, forced_kernel_rows)
     fitted = np.ones(cloud.n, dtype=bool)

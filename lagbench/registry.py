@@ -45,6 +45,7 @@ class Registry:
         """Remove a strategy: for test-only ones registered around a single test."""
         self.get_class(name)
         del self._classes[name]
+        self._by_string.clear()  # no cached instance of the removed class may be resolved
 
     def names(self) -> list[str]:
         return sorted(self._classes)

@@ -90,11 +90,6 @@ class Stepper:
         self.calib, self.n0, self.lattice_count = calib, calib.n0, calib.neighbours
         self.timer = StageTimer()
         self.n_removed = 0
-        self.energy0 = self.fluid_energy()
-        fluid = self.ps.kind == FLUID
-        heights = self.ps.position[fluid] @ -self.setup.gravity if fluid.any() else np.zeros(1)
-        kinetic0 = 0.5 * float((self.ps.velocity[fluid] ** 2).sum())
-        self.energy_scale = max(kinetic0, float(fluid.sum()) * float(np.ptp(heights)))
         if setup.box is not None and not getattr(self.laplacian, "periodic", True):
             raise UnsupportedConfiguration(
                 f"laplacian {self.laplacian.name!r} does not support the periodic box of scene "
@@ -103,6 +98,11 @@ class Stepper:
         self._masks()
         self.row_kernel = KernelMPS()
         self.fallback_total = 0
+        kinetic0, potential0 = self.fluid_energy()
+        self.energy0 = kinetic0 + potential0
+        heights = -(self.ps.position[self.fluid] @ self.setup.gravity)
+        spread = float(np.ptp(heights)) if len(heights) else 0.0
+        self.energy_scale = max(kinetic0, len(heights) * spread)
 
     def _masks(self) -> None:
         self.fluid = self.ps.kind == FLUID
@@ -218,12 +218,11 @@ class Stepper:
         timer.lap("rest")
         return record
 
-    def fluid_energy(self) -> float:
-        """Kinetic plus potential energy of the fluid per unit particle mass,
-        sum_i |u_i|^2 / 2 - g . x_i."""
-        fluid = self.ps.kind == FLUID
-        u, x = self.ps.velocity[fluid], self.ps.position[fluid]
-        return float(0.5 * (u**2).sum() - (x @ self.setup.gravity).sum())
+    def fluid_energy(self) -> tuple[float, float]:
+        """Kinetic and potential energy of the fluid per unit particle mass,
+        sum_i |u_i|^2 / 2 and -sum_i g . x_i."""
+        u, x = self.ps.velocity[self.fluid], self.ps.position[self.fluid]
+        return float(0.5 * (u**2).sum()), float(-(x @ self.setup.gravity).sum())
 
     def check(self, record: StepRecord) -> None:
         ps = self.ps
@@ -243,7 +242,7 @@ class Stepper:
                 f"|p| reached {worst:.4g} Pa > p_limit {self.config.p_limit:g} x "
                 f"{self.setup.pressure_scale:.4g} Pa at t = {self.t:.4f} s",
             )
-        growth = self.fluid_energy() - self.energy0
+        growth = sum(self.fluid_energy()) - self.energy0
         if self.energy_scale > 0 and growth > self.config.energy_limit * self.energy_scale:
             raise SimulationFailure(
                 "energy_growth",
