@@ -42,7 +42,7 @@ def collide(
     fluid_i, fluid_j = ps.kind[i] == FLUID, ps.kind[j] == FLUID
     keep = fluid_i | fluid_j
     i, j, fluid_i, fluid_j = i[keep], j[keep], fluid_i[keep], fluid_j[keep]
-    rij = ps.position[j] - ps.position[i]
+    rij = np.take(ps.position, j, axis=0) - np.take(ps.position, i, axis=0)  # see neighbors.py
     if box is not None:
         rij -= box * np.round(rij / box)
     dist = np.maximum(np.linalg.norm(rij, axis=1), 1e-12 * l0)
@@ -52,7 +52,8 @@ def collide(
             a[close] for a in (i, j, fluid_i, fluid_j, rij, dist)
         )
     normal = rij / dist[:, None]
-    approach = np.einsum("kd,kd->k", ps.velocity[j] - ps.velocity[i], normal)
+    du_ij = np.take(ps.velocity, j, axis=0) - np.take(ps.velocity, i, axis=0)
+    approach = np.einsum("kd,kd->k", du_ij, normal)
     hit = approach < 0
     if not hit.any():
         return 0
