@@ -164,10 +164,7 @@ def assemble(
         vals += [np.full(len(extra.rows), s), -s * extra.coef[keep]]
         rhs[index[extra.rows]] = s * extra.rhs
 
-    matrix = sp.csr_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-        shape=(len(unknowns), len(unknowns)),
-    )
+    matrix = _csr(np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), len(unknowns))
     system = PressureSystem(matrix, rhs, unknowns)
     if not zero_mean:
         system = _without_floating_islands(system, alpha)
@@ -180,6 +177,21 @@ def assemble(
     if zero_mean:
         system = with_zero_mean(system)
     return system
+
+
+def _csr(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n: int) -> sp.csr_matrix:
+    """The n x n matrix of the triplets in CSR form, the arrays sp.csr_matrix((vals, (rows,
+    cols))) makes (rows in order, columns sorted in each row) at half its cost: the triplets
+    come as a few runs sorted by (row, column) already (Laplacian off-diagonals, kernel
+    rows, diagonal), which a stable sort merges in about linear time. Triplets with
+    duplicates, which need summing, take SciPy's route."""
+    key = rows * n + cols
+    order = np.argsort(key, kind="stable")
+    if np.any(np.diff(key[order]) == 0):
+        return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+    return sp.csr_matrix((vals[order], cols[order], indptr), shape=(n, n))
 
 
 def with_zero_mean(system: PressureSystem) -> PressureSystem:
@@ -214,7 +226,7 @@ def _without_floating_islands(system: PressureSystem, alpha: float) -> PressureS
     n = len(system.rhs)
     if n == 0:
         return system
-    row_sums = np.asarray(system.matrix.sum(axis=1)).ravel()
+    row_sums = system.matrix @ np.ones(n)  # what matrix.sum(axis=1) computes, without its overhead
     scale = np.abs(system.matrix.diagonal())
     anchored_row = row_sums > alpha + 1e-9 * scale
     count, label = connected_components(system.matrix, directed=False)

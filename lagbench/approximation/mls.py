@@ -148,15 +148,19 @@ def least_squares_operators(
         _substitute(ops, fallback, failed & fallback.valid)
         lower -= 1
     if not ops.valid.all():
-        # No linear fit either: a Shepard average, and no derivatives.
+        # No linear fit either: a Shepard average, and no derivatives. Most such rows are
+        # the particles outside the caller's pairs, with no cloud: their average is the
+        # particle's own value (w0 / w0), and they need no weights.
         bad = ops.order < 0
-        w = weight(pairs.dist, h)
-        total = pairs.sum(w) + weight.self_weight(h)
         bad_pair = bad[pairs.i]
-        ops.value[bad_pair] = (w / total[pairs.i])[bad_pair]
+        total = np.full(pairs.n, weight.self_weight(h))
+        if bad_pair.any():
+            w = weight(pairs.dist, h)
+            total += pairs.sum(w)
+            ops.value[bad_pair] = (w / total[pairs.i])[bad_pair]
+            ops.grad[bad_pair] = 0.0
+            ops.lap[bad_pair] = 0.0
         ops.value_self[bad] = weight.self_weight(h) / total[bad]
-        ops.grad[bad_pair] = 0.0
-        ops.lap[bad_pair] = 0.0
     return ops
 
 
@@ -171,21 +175,29 @@ def _fit(pairs: NeighborList, order: int, weight, rcond: float, moving: bool) ->
     # to a common size, so that moments and coefficients are batched matrix products.
     rows = np.flatnonzero(pairs.counts + 1 >= m)
     index, inside = _padded_clouds(pairs, rows)
-    weighted = P[index] * np.where(inside, w[index], 0.0)[..., None]  # w_j P_j, zero padding
-    A = np.matmul(np.swapaxes(weighted, 1, 2), P[index])
+    cloud_P = np.take(P, index, axis=0)  # not P[index]: the same, ~5x faster (neighbors.py)
+    weighted = cloud_P * np.where(inside, w[index], 0.0)[..., None]  # w_j P_j, zero padding
+    A = np.matmul(np.swapaxes(weighted, 1, 2), cloud_P)
     A[:, 0, 0] += w0  # the star point itself: P(0) = e_0
     conditioned, row_inverse = _conditioned_inverse(A, rcond)
     valid = np.zeros(n, dtype=bool)
     valid[rows] = conditioned
-    inverse = np.zeros((n, m, m))
-    inverse[rows] = row_inverse
     targets = derivative_targets(dim, order, h)
     if moving:
+        inverse = np.zeros((n, m, m))
+        inverse[rows] = row_inverse
         coef = _moving_coefficients(pairs, P, w, inverse, targets, weight, order)
     else:
-        coef = np.zeros((len(w), targets.shape[1]))
-        coef[index[inside]] = np.matmul(weighted, row_inverse @ targets)[inside]
-    value_self = np.where(valid, w0 * inverse[:, 0, 0], 0.0)  # gamma_0, as P(0) = e_0
+        padded = np.matmul(weighted, row_inverse @ targets)
+        fitted = np.compress(inside.ravel(), padded.reshape(-1, targets.shape[1]), axis=0)
+        pair_index = index[inside]
+        if len(pair_index) == len(w):
+            coef = fitted  # every pair belongs to a factorised cloud, in pair order
+        else:
+            coef = np.zeros((len(w), targets.shape[1]))
+            coef[pair_index] = fitted
+    value_self = np.zeros(n)
+    value_self[rows] = w0 * row_inverse[:, 0, 0]  # gamma_0, as P(0) = e_0; 0 if not valid
     lap = coef[:, 1 + dim] if order >= 2 else np.zeros(len(w))
     return Operators(
         pairs=pairs,
@@ -265,13 +277,30 @@ def _conditioned_inverse(A: np.ndarray, rcond: float) -> tuple[np.ndarray, np.nd
         nonsingular = sign != 0
         inverse = np.zeros_like(A)
         inverse[nonsingular] = np.linalg.inv(A[nonsingular])
-    norm = np.abs(A).sum(axis=1).max(axis=1)
-    norm_inverse = np.abs(inverse).sum(axis=1).max(axis=1)
+    norm = _one_norms(A)
+    norm_inverse = _one_norms(inverse)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = 1.0 / (norm * norm_inverse)
     conditioned = np.isfinite(ratio) & (ratio > rcond)
     inverse[~conditioned] = 0.0
     return conditioned, inverse
+
+
+def _one_norms(M: np.ndarray) -> np.ndarray:
+    """|M|_1, the largest column sum of |M|, of each matrix of a stack (n, m, m).
+
+    The same sums and maxima as ``np.abs(M).sum(axis=1).max(axis=1)``, taken row by row
+    and column by column: NumPy's reductions over the short inner axes of a stack cost
+    four times as much (0.14 against 0.03 ms for the ~700 moment matrices of a seed step).
+    """
+    a = np.abs(M)
+    column_sums = a[:, 0].copy()
+    for row in range(1, a.shape[1]):
+        column_sums += a[:, row]
+    norm = column_sums[:, 0].copy()
+    for column in range(1, a.shape[2]):
+        np.maximum(norm, column_sums[:, column], out=norm)
+    return norm
 
 
 def _substitute(ops: Operators, other: Operators, rows: np.ndarray) -> None:
