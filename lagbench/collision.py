@@ -14,7 +14,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .neighbors import wrap
-from .particles import FLUID, ParticleSet
+from .particles import FLUID, ParticleSet, rows_where
 
 
 def collide(
@@ -67,7 +67,7 @@ def collide(
     for axis in range(dim):
         du[:, axis] += np.bincount(i[fluid_i], impulse[fluid_i, axis], minlength=ps.n)
         du[:, axis] -= np.bincount(j[fluid_j], impulse[fluid_j, axis], minlength=ps.n)
-    fluid = ps.kind == FLUID
+    fluid = rows_where(ps.kind == FLUID)
     ps.velocity[fluid] += du[fluid]
     ps.position[fluid] += dt * du[fluid]
     return int(hit.sum())

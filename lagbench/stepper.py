@@ -25,7 +25,7 @@ from .collision import collide
 from .errors import SimulationFailure, UnsupportedConfiguration
 from .laplacian import pressure_stencil
 from .neighbors import find_neighbors, wrap
-from .particles import FLUID, ParticleSet
+from .particles import FLUID, ParticleSet, rows_where
 from .pressure import assemble
 from .scenes.base import Setup
 from .volumes import number_density
@@ -100,19 +100,20 @@ class Stepper:
         self.fallback_total = 0
         kinetic0, potential0 = self.fluid_energy()
         self.energy0 = kinetic0 + potential0
-        heights = -(self.ps.position[self.fluid] @ self.setup.gravity)
+        heights = -(self.ps.position[self.fluid_rows] @ self.setup.gravity)
         spread = float(np.ptp(heights)) if len(heights) else 0.0
         self.energy_scale = max(kinetic0, len(heights) * spread)
 
     def _masks(self) -> None:
         self.fluid = self.ps.kind == FLUID
+        self.fluid_rows = rows_where(self.fluid)  # for indexing (n, d) arrays: see rows_where
         self.carriers = self.walls.carriers(self.ps)
         self.kernel_rows = self.walls.kernel_rows(self.ps)
         # Particles that may get a Laplacian row or a gradient: only their clouds are fitted.
         self.has_row = self.walls.laplacian_rows(self.ps, np.zeros(self.ps.n, bool)) | self.fluid
 
     def next_dt(self, stop_at: float) -> float:
-        u = self.ps.velocity[self.fluid]
+        u = self.ps.velocity[self.fluid_rows]
         u_max = float(np.sqrt((u**2).sum(axis=1)).max()) if len(u) else 0.0
         dt = self.config.dt_max
         if u_max > 0:
@@ -130,14 +131,14 @@ class Stepper:
         return 0.5 * remaining if remaining < 2 * dt else dt
 
     def step(self, dt: float) -> StepRecord:
-        ps, fluid, timer = self.ps, self.fluid, self.timer
+        ps, fluid, rows_f, timer = self.ps, self.fluid, self.fluid_rows, self.timer
         cfg = self.config
         timer.start()
         # I, II
         u_star = ps.velocity.copy()
-        u_star[fluid] += dt * self.setup.gravity
+        u_star[rows_f] += dt * self.setup.gravity
         r_star = ps.position.copy()
-        r_star[fluid] += dt * u_star[fluid]
+        r_star[rows_f] += dt * u_star[rows_f]
         pairs = find_neighbors(r_star, self.re, self.setup.box)
         timer.lap("neighbours")
         # III
@@ -175,8 +176,8 @@ class Stepper:
         # V, VI
         grad = self.gradient(cloud, p, self.l0, kernel_ops)
         velocity = u_star
-        velocity[fluid] -= (dt / cfg.rho) * grad[fluid]
-        ps.position[fluid] += dt * velocity[fluid]
+        velocity[rows_f] -= (dt / cfg.rho) * grad[rows_f]
+        ps.position[rows_f] += dt * velocity[rows_f]
         ps.velocity = velocity
         ps.pressure = p
         # A pair now closer than the collision distance was closer than reach at r* (no
@@ -192,7 +193,7 @@ class Stepper:
             candidates,
         )
         if self.setup.box is not None:
-            ps.position[fluid] = wrap(ps.position[fluid], self.setup.box)
+            ps.position[rows_f] = wrap(ps.position[rows_f], self.setup.box)
         self.t += dt
         self.fallback_total += n_fallback
         fluid_pairs = fluid[pairs.j]
@@ -201,9 +202,9 @@ class Stepper:
         record = StepRecord(
             t=self.t,
             dt=dt,
-            p_max=float(p[fluid].max()),
-            p_min=float(p[fluid].min()),
-            u_max=float(np.sqrt((velocity[fluid] ** 2).sum(axis=1)).max()),
+            p_max=float(p[rows_f].max()),
+            p_min=float(p[rows_f].min()),
+            u_max=float(np.sqrt((velocity[rows_f] ** 2).sum(axis=1)).max()),
             iterations=info.iterations,
             residual=info.residual,
             n_unknowns=len(system.unknowns),
@@ -223,7 +224,7 @@ class Stepper:
     def fluid_energy(self) -> tuple[float, float]:
         """Kinetic and potential energy of the fluid per unit particle mass,
         sum_i |u_i|^2 / 2 and -sum_i g . x_i."""
-        u, x = self.ps.velocity[self.fluid], self.ps.position[self.fluid]
+        u, x = self.ps.velocity[self.fluid_rows], self.ps.position[self.fluid_rows]
         return float(0.5 * (u**2).sum()), float(-(x @ self.setup.gravity).sum())
 
     def check(self, record: StepRecord) -> None:
@@ -251,7 +252,7 @@ class Stepper:
                 f"the fluid's energy grew by {growth / self.energy_scale:.3g} x its scale "
                 f"(> energy_limit {self.config.energy_limit:g}) by t = {self.t:.4f} s",
             )
-        x = ps.position[self.fluid]
+        x = ps.position[self.fluid_rows]
         out = np.any((x < self.setup.fluid_lower) | (x > self.setup.fluid_upper), axis=1)
         over = out & (x[:, 1] > self.setup.overflow_height)
         if over.any():

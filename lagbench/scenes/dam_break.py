@@ -66,7 +66,8 @@ class DamBreak:
 
         def observe(particles, fluid_neighbours):
             fluid = particles.fluid & fluid_neighbour_filter(fluid_neighbours)
-            x, y = particles.position[fluid, 0], particles.position[fluid, 1]
+            # Columns first, then the mask: 1-D boolean indexing is the fast one.
+            x, y = particles.position[:, 0][fluid], particles.position[:, 1][fluid]
             front = x.max() + 0.5 * l0 - geom.left_face if len(x) else np.nan
             first_column = x < geom.left_face + l0
             top = y[first_column].max() + 0.5 * l0 - geom.floor if first_column.any() else 0.0
