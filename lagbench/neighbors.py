@@ -75,14 +75,16 @@ def find_neighbors(
     pairs = tree.query_pairs(radius, output_type="ndarray")
     a = np.concatenate([pairs[:, 0], pairs[:, 1]])
     b = np.concatenate([pairs[:, 1], pairs[:, 0]])
-    # By i, then j: the pairs are distinct, so sorting the one integer key i n + j and
-    # decoding it orders them as an argsort would, at a third of its cost.
-    i, j = np.divmod(np.sort(a * n + b), n)
+    # By i, then j: the pairs are distinct, so sorting the one integer key i n + j orders
+    # them as an argsort would, at a third of its cost; i runs through its counts.
+    counts = np.bincount(a, minlength=n)
+    i = np.repeat(np.arange(n), counts)
+    j = np.sort(a * n + b) - i * n
     rij = np.take(position, j, axis=0) - np.take(position, i, axis=0)
     if box is not None:
         rij -= box * np.round(rij / box)
     dist = np.sqrt(np.einsum("kd,kd->k", rij, rij))
-    return _from_sorted_pairs(n, radius, i, j, rij, dist, position)
+    return _from_sorted_pairs(n, radius, i, j, rij, dist, position, counts)
 
 
 def wrap(position: np.ndarray, box: np.ndarray) -> np.ndarray:
@@ -93,7 +95,8 @@ def wrap(position: np.ndarray, box: np.ndarray) -> np.ndarray:
     return np.where(wrapped >= box, 0.0, wrapped)
 
 
-def _from_sorted_pairs(n, radius, i, j, rij, dist, position=None) -> NeighborList:
+def _from_sorted_pairs(n, radius, i, j, rij, dist, position=None, counts=None) -> NeighborList:
+    counts = np.bincount(i, minlength=n) if counts is None else counts
     indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(i, minlength=n), out=indptr[1:])
-    return NeighborList(n, radius, i, j, rij, dist, indptr, np.diff(indptr), position)
+    np.cumsum(counts, out=indptr[1:])
+    return NeighborList(n, radius, i, j, rij, dist, indptr, counts, position)
