@@ -60,20 +60,17 @@ def exponents(dim: int, order: int) -> tuple[tuple[int, ...], ...]:
 def monomials(xi: np.ndarray, order: int) -> np.ndarray:
     """P(xi) for every row of xi, columns in the order of ``exponents``."""
     dim = xi.shape[1]
-    coords = xi.T
-    # Built one monomial per contiguous row, then transposed: writing the columns of a
-    # C-ordered (pairs, m) array directly costs twice as much.
-    out = np.empty((len(exponents(dim, order)), len(xi)))
-    out[0] = 1.0
-    row = 1
+    out = np.empty((len(xi), len(exponents(dim, order))))
+    out[:, 0] = 1.0
+    column_index = 1
     for degree in range(1, order + 1):
         for combo in itertools.combinations_with_replacement(range(dim), degree):
-            column = coords[combo[0]]
+            column = xi[:, combo[0]]
             for axis in combo[1:]:
-                column = column * coords[axis]
-            out[row] = column
-            row += 1
-    return np.ascontiguousarray(out.T)
+                column = column * xi[:, axis]
+            out[:, column_index] = column
+            column_index += 1
+    return out
 
 
 def derivative_targets(dim: int, order: int, h: float) -> np.ndarray:
