@@ -13,8 +13,27 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .neighbors import wrap
+from .neighbors import NeighborList, wrap
 from .particles import FLUID, ParticleSet, rows_where
+
+
+def collision_candidates(
+    pairs: NeighborList, shift: float, distance: float
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The pairs (i, j), i < j, of a neighbour list that can now be closer than
+    ``distance``, when no particle has moved more than ``shift`` since the list was built;
+    None when the list cannot vouch for every such pair (distance + 2 shift reaches its
+    radius), and ``collide`` must search afresh.
+
+    A pair now closer than ``distance`` was closer than distance + 2 shift when the list
+    was built, so only those need a look (about a third of the seed dam break's pairs);
+    the margin covers the round-off of the distances.
+    """
+    reach = distance + 2 * shift
+    if reach >= pairs.radius:
+        return None
+    near = (pairs.i < pairs.j) & (pairs.dist < reach + 1e-9 * pairs.radius)
+    return pairs.i[near], pairs.j[near]
 
 
 def collide(

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .approximation import Calibration, KernelMPS
-from .collision import collide
+from .collision import collide, collision_candidates
 from .errors import SimulationFailure, UnsupportedConfiguration
 from .laplacian import pressure_stencil
 from .neighbors import find_neighbors, wrap
@@ -180,14 +180,10 @@ class Stepper:
         ps.position[rows_f] += dt * velocity[rows_f]
         ps.velocity = velocity
         ps.pressure = p
-        # A pair now closer than the collision distance was closer than reach at r* (no
-        # particle moved more than shift since), so the pairs found at r* hold all of them
-        # while reach stays below the search radius, and only those closer than reach at r*
-        # (a third of them) need a look. The margin covers the round-off of the distances.
+        # The pairs found at r* hold every pair now closer than the collision distance as
+        # long as no particle moved more than half the gap to the search radius since r*.
         shift = np.sqrt(((ps.position - r_star) ** 2).sum(axis=1)).max() if ps.n else 0.0
-        reach = cfg.collision_distance * self.l0 + 2 * shift
-        near = (pairs.i < pairs.j) & (pairs.dist < reach + 1e-9 * self.l0)
-        candidates = (pairs.i[near], pairs.j[near]) if reach < self.re else None
+        candidates = collision_candidates(pairs, shift, cfg.collision_distance * self.l0)
         collide(
             ps, self.l0, dt, cfg.collision_distance, cfg.collision_restitution, self.setup.box,
             candidates,

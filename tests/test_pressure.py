@@ -16,7 +16,7 @@ from lagbench.errors import ConfigError, SimulationFailure
 from lagbench.laplacian import PointCollocation
 from lagbench.linsolve import SOLVERS, AMGSolver, AutoSolver, DirectSolver
 from lagbench.neighbors import find_neighbors
-from lagbench.pressure import PRESSURE_EQUATIONS, assemble
+from lagbench.pressure import PRESSURE_EQUATIONS, _csr, assemble
 from lagbench.volumes import compression, number_density, volume
 from lagbench.weights import WEIGHTS
 
@@ -218,6 +218,23 @@ def test_non_finite_solution_is_never_returned():
 def test_empty_system(name):
     x, info = SOLVERS.resolve(name).solve(sp.csr_matrix((0, 0)), np.zeros(0))
     assert len(x) == 0 and info.residual == 0.0
+
+
+@pytest.mark.parametrize("duplicates", [False, True])
+@pytest.mark.parametrize("n, count", [(0, 0), (1, 1), (60, 0), (60, 400)])
+def test_csr_holds_the_arrays_of_scipys_coo_route(n, count, duplicates):
+    # assemble builds K with _csr; the solvers must see the very arrays SciPy would build.
+    rng = np.random.default_rng(n + count)
+    if duplicates:
+        rows, cols = rng.integers(0, max(n, 1), count), rng.integers(0, max(n, 1), count)
+    else:
+        key = rng.choice(n * n, size=count, replace=False)
+        rows, cols = key // max(n, 1), key % max(n, 1)
+    vals = rng.standard_normal(count)
+    ours, scipys = _csr(rows, cols, vals, n), sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+    for name in ("data", "indices", "indptr"):
+        np.testing.assert_array_equal(getattr(ours, name), getattr(scipys, name))
+        assert getattr(ours, name).dtype == getattr(scipys, name).dtype
 
 
 # --- pressure equations -----------------------------------------------------------------

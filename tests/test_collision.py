@@ -1,0 +1,55 @@
+"""Collisions: the candidate pairs taken from an earlier neighbour list change nothing."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lagbench.collision import collide, collision_candidates
+from lagbench.neighbors import find_neighbors
+from lagbench.particles import FLUID, WALL, ParticleSet
+
+
+def _particles(seed: int) -> ParticleSet:
+    rng = np.random.default_rng(seed)
+    n = 400
+    position = rng.uniform(0.0, 1.0, size=(n, 2))
+    kind = np.where(rng.uniform(size=n) < 0.8, FLUID, WALL)
+    velocity = np.where(kind[:, None] == FLUID, rng.normal(0.0, 1.0, size=(n, 2)), 0.0)
+    return ParticleSet(position, velocity, kind, np.where(kind == FLUID, -1, 0))
+
+
+def _copy(ps: ParticleSet) -> ParticleSet:
+    return ParticleSet(ps.position.copy(), ps.velocity.copy(), ps.kind, ps.layer)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_candidates_from_an_earlier_list_collide_as_a_fresh_search(seed):
+    l0, radius, distance = 0.05, 0.105, 0.8
+    before = _particles(seed)
+    pairs = find_neighbors(before.position, radius)
+    # Every particle moves a little after the list was built, as between r* and r^{n+1}.
+    rng = np.random.default_rng(seed + 100)
+    moved = _copy(before)
+    fluid = moved.kind == FLUID
+    moved.position[fluid] += rng.uniform(-0.1, 0.1, size=(np.count_nonzero(fluid), 2)) * l0
+    shift = np.sqrt(((moved.position - before.position) ** 2).sum(axis=1)).max()
+    candidates = collision_candidates(pairs, shift, distance * l0)
+    assert candidates is not None and 0 < len(candidates[0]) < np.count_nonzero(pairs.i < pairs.j)
+
+    upper = pairs.i < pairs.j
+    every, near, fresh = _copy(moved), _copy(moved), _copy(moved)
+    hits = collide(every, l0, 1e-3, distance, 0.2, candidates=(pairs.i[upper], pairs.j[upper]))
+    assert hits > 0
+    assert collide(near, l0, 1e-3, distance, 0.2, candidates=candidates) == hits
+    assert collide(fresh, l0, 1e-3, distance, 0.2) == hits
+    # The same pairs in the same order: the same bits.
+    np.testing.assert_array_equal(near.velocity, every.velocity)
+    np.testing.assert_array_equal(near.position, every.position)
+    # A fresh search finds them in another order: the same up to the order of the sums.
+    np.testing.assert_allclose(fresh.velocity, every.velocity, rtol=1e-12, atol=1e-15)
+
+
+def test_no_candidates_when_the_particles_moved_too_far():
+    pairs = find_neighbors(_particles(4).position, 0.105)
+    assert collision_candidates(pairs, 0.04, 0.04) is None
