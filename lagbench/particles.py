@@ -19,6 +19,8 @@ class ParticleSet:
 
     ``kind`` holds FLUID, WALL or DUMMY. ``layer`` is the wall layer index (0 for the layer
     in contact with the fluid, -1 for fluid particles); the wall models read it.
+    ``origin`` is each particle's index in the set the scene built, so that a particle can
+    be followed after others were taken out (stepper.remove).
     """
 
     position: np.ndarray
@@ -26,6 +28,7 @@ class ParticleSet:
     kind: np.ndarray
     layer: np.ndarray
     pressure: np.ndarray = field(default=None)  # type: ignore[assignment]
+    origin: np.ndarray = field(default=None)  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         self.position = np.ascontiguousarray(self.position, dtype=float)
@@ -36,6 +39,7 @@ class ParticleSet:
         if self.pressure is None:
             self.pressure = np.zeros(n)
         self.pressure = np.asarray(self.pressure, dtype=float).reshape(n)
+        self.origin = np.arange(n) if self.origin is None else np.asarray(self.origin).reshape(n)
 
     @property
     def n(self) -> int:

@@ -3,15 +3,27 @@
 ``density`` is the paper's eq. 37: b_i = (n*_i - n0) / n0, the volume error of the
 predicted positions (see volumes.py for the reading of Omega as 1/n).
 
-``mixed`` (Tanaka & Masunaga 2010): b_i = -dt div u*_i + gamma (n*_i - n0) / n0, the
-velocity divergence of the predictor plus a fraction gamma of the volume error. The
-divergence is smooth where the number density is noisy at the particle scale, and the
-gamma term still corrects the drift of the volume over many steps.
+``mixed`` (Tanaka & Masunaga 2010): the velocity divergence of the predictor plus a
+fraction gamma of the volume error. The divergence is smooth where the number density is
+noisy at the particle scale, and the gamma term still corrects the drift of the volume over
+many steps. With alpha > 0 it is written in rate form, so that it has the same equation of
+state as eq. 43, e = alpha p (e the volume error):
+
+    alpha (p^{n+1} - p^n) - (dt^2 / rho) lap p^{n+1} = -dt div u* + gamma (e* - alpha p^n)
+
+i.e. b_i = -dt div u*_i + gamma e*_i + (1 - gamma) alpha p^n_i, since the pressure system
+carries alpha p^{n+1} on its diagonal. The first two terms are the compressible continuity
+equation over one step, the last one relaxes the equation-of-state residual at the rate
+gamma. A column at rest (div u* = 0, e* = alpha p^n, lap p^n = 0 in the bulk) is then a
+fixed point. Without the alpha p^n term the bulk would have to satisfy alpha p = gamma e*,
+a fluid 1/gamma times more compressible than eq. 43 says (measured on the hydrostatic tank:
+it sinks by 0.6 l0 in its first 0.06 s with gamma = 0.05 and alpha = 1e-6).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -23,6 +35,22 @@ from .volumes import compression
 SOURCES = Registry("source")
 
 
+class Source(Protocol):
+    """The right-hand side b of K p = b on every particle.
+
+    ``rhs(n_star, n0, ops, u_star, dt, alpha, previous_pressure)``: number densities at r*,
+    the lattice n0, the step's approximation operators (fitted on every row when
+    ``uses_operators``), the predictor velocity, the step, the compressibility on K's
+    diagonal this step (1/Pa) and the pressure of the previous step."""
+
+    uses_operators: bool
+
+    def rhs(
+        self, n_star: np.ndarray, n0: float, ops: Operators, u_star: np.ndarray, dt: float,
+        alpha: float, previous_pressure: np.ndarray,
+    ) -> np.ndarray: ...
+
+
 @SOURCES.register("density")
 @dataclass(frozen=True)
 class DensitySource:
@@ -30,14 +58,15 @@ class DensitySource:
 
     uses_operators = False
 
-    def rhs(self, n_star: np.ndarray, n0: float, ops: Operators, u_star, dt: float):
+    def rhs(self, n_star, n0, ops, u_star, dt, alpha, previous_pressure):
         return compression(n_star, n0)
 
 
 @SOURCES.register("mixed")
 @dataclass(frozen=True)
 class MixedSource:
-    """b = -dt div u* + gamma (n* - n0) / n0 (Tanaka & Masunaga 2010)."""
+    """b = -dt div u* + gamma (n* - n0) / n0 + (1 - gamma) alpha p^n (Tanaka & Masunaga
+    2010, in the rate form of the module docstring)."""
 
     gamma: float = 0.05
     uses_operators = True
@@ -46,5 +75,6 @@ class MixedSource:
         if not 0.0 <= self.gamma <= 1.0:
             raise ConfigError(f"mixed source gamma must lie in [0, 1], got {self.gamma}")
 
-    def rhs(self, n_star: np.ndarray, n0: float, ops: Operators, u_star, dt: float):
-        return -dt * ops.apply_divergence(u_star) + self.gamma * compression(n_star, n0)
+    def rhs(self, n_star, n0, ops, u_star, dt, alpha, previous_pressure):
+        rate = -dt * ops.apply_divergence(u_star) + self.gamma * compression(n_star, n0)
+        return rate + (1.0 - self.gamma) * alpha * previous_pressure

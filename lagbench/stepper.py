@@ -152,13 +152,13 @@ class Stepper:
             self.kernel_rows, rows=rows, fit_every_row=self.source.uses_operators,
             kernel_ops=kernel_ops,
         )
-        source = self.source.rhs(n_star, self.n0, ops, u_star, dt)
+        alpha = self.pressure_eq.compressibility_for(ps.pressure, self.setup.pressure_scale)
+        source = self.source.rhs(n_star, self.n0, ops, u_star, dt, alpha, ps.pressure)
         poor = ~ops.valid if kernel_rows is None else (~ops.valid | kernel_rows)
         n_fallback = int(np.count_nonzero(rows & poor & fluid))
         extra = self.walls.extra_rows(ps, pairs, cfg.rho, self.setup.gravity)
         system = assemble(
-            stencil, rows, extra, source, dt, cfg.rho,
-            self.pressure_eq.compressibility_for(ps.pressure, self.setup.pressure_scale), self.l0,
+            stencil, rows, extra, source, dt, cfg.rho, alpha, self.l0,
             zero_mean=self.setup.zero_mean_pressure,
         )
         timer.lap("assembly")
@@ -270,7 +270,8 @@ class Stepper:
         keep[indices] = False
         ps = self.ps
         self.ps = ParticleSet(
-            ps.position[keep], ps.velocity[keep], ps.kind[keep], ps.layer[keep], ps.pressure[keep]
+            ps.position[keep], ps.velocity[keep], ps.kind[keep], ps.layer[keep], ps.pressure[keep],
+            ps.origin[keep],
         )
         self.setup.particles = self.ps
         self.n_removed += len(indices)

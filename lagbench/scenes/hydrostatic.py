@@ -11,6 +11,27 @@ displacement of a fluid particle from where it started, in units of l0;
 ``pressure_error_l2`` = ||p - rho g (H - y)|| / ||rho g (H - y)|| over all fluid particles at
 the end of the run (not time-averaged), y measured from the floor face and H the column
 height, so a particle of the free-surface row (held at p = 0 at y = H - l0/2) counts too.
+
+Run defaults: the seed dam break's method does not hold this column at rest. With the
+dam-break defaults the column develops a convection cell from its top corners and particles
+drift 5.7 l0 by t = 1 s (bottom pressure +2.9 %); the README tabulates what was tried. The
+column stays at rest (max drift 0.09 l0, bottom pressure -1.3 % at t = 1 s) with four
+changes, each measured as necessary (the other three kept, t = 1 s):
+
+- ``source=mixed:gamma=0.05`` in rate form (source.py): the column at rest is a fixed point
+  of the pressure equation; with the density source (eq. 37) the pressure is re-made each
+  step from particle-scale volume noise (drift 16 l0);
+- ``gradient=mls``: exact for the linear hydrostatic field; the MPS gradient with its
+  repulsive p_min reference is not (drift 8.1 l0);
+- ``walls=extrapolated``: the wall pressures continue the fluid's linearly (Adami et al.
+  2012); with MPS wall rows the divergence of a one-sided cloud drives the wall pressure
+  (pressure_blowup at 0.41 s);
+- ``pressure=alpha:clip_negative=false``: the extrapolated pressure of the wall particles
+  above the water line is negative, and clipping it to zero puts a kink into the field the
+  top corners see (drift 2.2 l0).
+
+The same four changes make the dam break fail (pressure_blowup at 0.14 s): no single
+combination lagbench has passes both tests.
 """
 
 from __future__ import annotations
@@ -32,7 +53,10 @@ class HydrostaticTank:
     probe_rows: int = 3
     average_over: float = 0.2
 
-    run_defaults = {"t_end": 1.0}
+    run_defaults = {
+        "t_end": 1.0, "source": "mixed:gamma=0.05", "gradient": "mls",
+        "walls": "extrapolated", "pressure": "alpha:clip_negative=false",
+    }
 
     def build(self, config) -> Setup:
         tank = DamBreak(
@@ -46,7 +70,7 @@ class HydrostaticTank:
         setup = tank.build(config)
         geom = tank.geometry(config.l0)
         l0, H = geom.l0, geom.ny_fluid * geom.l0
-        start = setup.particles.position[setup.particles.fluid].copy()
+        start = setup.particles.position.copy()
         probe_top = geom.floor + self.probe_rows * l0
 
         def observe(particles, fluid_neighbours):
@@ -57,7 +81,9 @@ class HydrostaticTank:
             intercept = np.nan  # a floor no particle is near has no pressure to read
             if np.unique(y[band]).size >= 2:
                 _, intercept = np.polyfit(y[band] - geom.floor, p[band], 1)
-            drift = np.sqrt(((particles.position[fluid] - start) ** 2).sum(axis=1)).max()
+            # Followed by origin: a particle over a side wall is taken out of the set.
+            moved = particles.position[fluid] - start[particles.origin[fluid]]
+            drift = np.sqrt((moved**2).sum(axis=1)).max()
             return {"bottom_pressure": float(intercept), "max_drift_l0": float(drift / l0)}
 
         def metrics(series, particles):

@@ -1,0 +1,63 @@
+"""The hydrostatic tank: the column at rest stays at rest, and the mixed source's rate form
+has the column at rest as its fixed point."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lagbench.config import build_config
+from lagbench.neighbors import find_neighbors
+from lagbench.particles import lattice
+from lagbench.simulation import build_stepper, simulate
+from lagbench.source import SOURCES
+
+
+def test_mixed_source_keeps_a_column_at_rest_in_alpha_equilibrium():
+    """div u* = 0 and a volume error e = alpha p^n: b = alpha p^n, so K p = b with K =
+    -(dt^2/rho) lap + alpha I is solved by p = p^n wherever lap p^n = 0 (a linear field)."""
+    rng = np.random.default_rng(7)
+    l0, alpha, gamma = 0.01, 1e-6, 0.05
+    x = lattice((12, 12), l0, (0.0, 0.0))
+    pairs = find_neighbors(x, 2.1 * l0, None)
+    ops = build_config("dam_break").strategy("approximation").operators(pairs, l0)
+    p_previous = 1000 * 9.81 * (0.2 - x[:, 1]) + rng.uniform(0, 1)  # linear, any offset
+    n0 = 6.5
+    n_star = n0 * (1 + alpha * p_previous)
+    u_star = np.tile([0.3, -0.2], (len(x), 1))  # uniform: divergence free
+    mixed = SOURCES.resolve(f"mixed:gamma={gamma}")
+    b = mixed.rhs(n_star, n0, ops, u_star, 1e-3, alpha, p_previous)
+    np.testing.assert_allclose(b, alpha * p_previous, rtol=1e-9, atol=1e-12)
+
+
+def test_mixed_source_without_compressibility_is_divergence_plus_volume_error():
+    l0 = 0.01
+    x = lattice((10, 10), l0, (0.0, 0.0))
+    pairs = find_neighbors(x, 2.1 * l0, None)
+    ops = build_config("dam_break").strategy("approximation").operators(pairs, l0)
+    u_star = np.c_[x[:, 0], np.zeros(len(x))]  # div u* = 1 where the fit is exact
+    n_star = np.full(len(x), 6.0)
+    b = SOURCES.resolve("mixed:gamma=0.5").rhs(n_star, 6.0, ops, u_star, 1e-3, 0.0, x[:, 0])
+    bulk = ops.valid
+    np.testing.assert_allclose(b[bulk], -1e-3, rtol=1e-8)
+
+
+def test_drift_follows_particles_after_one_is_taken_out():
+    stepper = build_stepper(build_config("hydrostatic", {"l0": "0.0146"}))
+    n, fluid = stepper.ps.n, np.flatnonzero(stepper.ps.fluid)
+    stepper.ps.position[fluid[1]] += [0.0, 0.5 * stepper.l0]
+    stepper.remove(fluid[:1])
+    np.testing.assert_array_equal(stepper.ps.origin, np.delete(np.arange(n), fluid[0]))
+    observed = stepper.setup.observe(stepper.ps, np.zeros(stepper.ps.n))
+    assert observed["max_drift_l0"] == pytest.approx(0.5)
+
+
+@pytest.mark.slow
+def test_the_column_stays_at_rest_for_one_second():
+    result = simulate(build_config("hydrostatic"))
+    assert result.ok, result.status
+    m = result.metrics
+    assert abs(m["bottom_pressure_rel_error"]) <= 0.03
+    assert m["max_drift_l0"] <= 1.0
+    # At rest, not sloshing: the failing variants reach 0.05-0.25 m/s.
+    assert result.timeseries["u_max"].iloc[-200:].max() < 0.02
