@@ -77,7 +77,15 @@ class RunConfig:
     scene_params: dict = field(default_factory=dict)
 
     def strategy(self, family: str):
-        return self._resolved[family]
+        """The strategy instance of a family. ``build_config`` stores resolved instances in
+        the fields (with the paper's alpha and beta passed on), so a config it built, or a
+        ``dataclasses.replace`` of one, carries them; a name in a hand-made RunConfig is
+        resolved here with its own defaults."""
+        return STRATEGY_FAMILIES[family].resolve(getattr(self, family))
+
+    def scene_object(self):
+        """The scene with this config's scene parameters (``scene_params`` holds them all)."""
+        return SCENES.resolve((self.scene, dict(self.scene_params)))
 
     def as_dict(self) -> dict[str, Any]:
         out = {}
@@ -133,9 +141,7 @@ def build_config(
     _validate_numbers(config)
     resolved = _resolve_strategies(config, strategy_params)
     scene_obj = SCENES.resolve((scene, scene_values))
-    config = dataclasses.replace(config, scene_params=dataclasses.asdict(scene_obj))
-    object.__setattr__(config, "_resolved", resolved)
-    object.__setattr__(config, "_scene", scene_obj)
+    config = dataclasses.replace(config, scene_params=dataclasses.asdict(scene_obj), **resolved)
     _validate_combination(config, check_support)
     return config
 

@@ -69,7 +69,7 @@ def build_stepper(config: RunConfig) -> Stepper | Setup:
 
     Raises ConfigError when the scene cannot be built with these parameters.
     """
-    setup = config._scene.build(config)
+    setup = config.scene_object().build(config)
     return setup if setup.solve is not None else Stepper(config, setup)
 
 

@@ -34,7 +34,7 @@ def test_paper_scalars_reach_their_strategies(seed_config):
 
 
 def test_seed_scene_has_800_fluid_and_498_solid_particles(seed_config):
-    setup = seed_config._scene.build(seed_config)
+    setup = seed_config.scene_object().build(seed_config)
     ps = setup.particles
     assert ps.count(FLUID) == 800
     assert ps.count(WALL) + ps.count(DUMMY) == 498
@@ -47,7 +47,7 @@ def test_seed_scene_has_800_fluid_and_498_solid_particles(seed_config):
 
 
 def test_solid_particles_lie_on_the_fluid_lattice(seed_config):
-    ps = seed_config._scene.build(seed_config).particles
+    ps = seed_config.scene_object().build(seed_config).particles
     nodes = ps.position / seed_config.l0
     np.testing.assert_allclose(nodes, np.rint(nodes), atol=1e-9)
     assert len(np.unique(np.rint(nodes), axis=0)) == ps.n  # no two particles coincide
@@ -110,7 +110,7 @@ def test_command_line_text_is_coerced():
     config = build_config("dam_break", {"l0": "0.01", "courant": "0.1", "wall_layers": "4",
                                         "solver": "amg:maxiter=50"})
     assert config.l0 == 0.01 and config.courant == 0.1
-    assert config._scene.wall_layers == 4
+    assert config.scene_object().wall_layers == 4
     assert config.strategy("solver").maxiter == 50
     assert isinstance(config.strategy("solver").maxiter, int)
 
@@ -140,3 +140,16 @@ def test_unknown_weight_inside_a_strategy_refused(overrides):
     its first time step."""
     with pytest.raises(ConfigError, match="accepted: gaussian, mps, quartic, wendland"):
         build_config("dam_break", overrides)
+
+
+def test_a_replaced_config_keeps_its_strategies_and_scene():
+    import dataclasses
+
+    config = build_config("hydrostatic", {"alpha": "1e-5", "wall_layers": "4"})
+    copy = dataclasses.replace(config, t_end=0.5)
+    assert copy.strategy("pressure") == config.strategy("pressure")
+    assert copy.strategy("pressure").alpha == 1e-5
+    assert copy.strategy("source") == config.strategy("source")
+    assert copy.scene_object() == config.scene_object()
+    assert copy.scene_object().wall_layers == 4
+    assert copy.as_dict() == {**config.as_dict(), "t_end": 0.5}

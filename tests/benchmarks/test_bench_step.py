@@ -33,7 +33,7 @@ CASES = {
 
 
 def fresh_stepper(config):
-    stepper = Stepper(config, config._scene.build(config))
+    stepper = Stepper(config, config.scene_object().build(config))
     return stepper, stepper.next_dt(config.t_end)
 
 
@@ -77,7 +77,7 @@ def test_bench_seed_case_to_one_second(benchmark, approximation):
     """The paper's case to t = 1 s. A run that stops early fails, with what it reached in
     extra_info (reached_t, failure) so the timing is not mistaken for a full run."""
     config = build_config("dam_break", {"approximation": approximation})
-    stepper = Stepper(config, config._scene.build(config))
+    stepper = Stepper(config, config.scene_object().build(config))
     records = []
 
     def run():
