@@ -135,11 +135,13 @@ class LocalExecutor:
         # Spawned, not forked: a forked worker inherits the parent's BLAS thread pool, and
         # fork is unsafe in a process that has threads.
         context = multiprocessing.get_context("spawn")
+        others = set(multiprocessing.active_children())
         with _worker_start():
             pool = ProcessPoolExecutor(min(self.workers, len(tasks)), mp_context=context,
                                        initializer=_watch_parent, initargs=(os.getpid(),))
             # Every worker process starts during these submits, inside the environment.
             futures = {pool.submit(run_case, task): task for task in tasks}
+        workers = [p for p in multiprocessing.active_children() if p not in others]
         clean = False
         try:
             for future in as_completed(futures):
@@ -149,9 +151,10 @@ class LocalExecutor:
             if not clean:
                 # Interrupted (Ctrl-C) or abandoned: stop the running cases now, or the
                 # interpreter's exit would wait for them to finish. The unfinished cases
-                # have no summary.json and run again next time. (_processes is private;
-                # Python 3.14's terminate_workers() is the public form.)
-                for process in list(getattr(pool, "_processes", {}).values()):
+                # have no summary.json and run again next time. The workers are the child
+                # processes that appeared while the pool started (public API only; Python
+                # 3.14 adds ProcessPoolExecutor.terminate_workers for this).
+                for process in workers:
                     process.terminate()
             pool.shutdown(wait=clean, cancel_futures=True)
 
