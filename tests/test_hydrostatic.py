@@ -9,6 +9,7 @@ import pytest
 from lagbench.config import build_config
 from lagbench.neighbors import find_neighbors
 from lagbench.particles import lattice
+from lagbench.scenes.hydrostatic import AT_REST_METHOD
 from lagbench.simulation import build_stepper, simulate
 from lagbench.source import SOURCES
 
@@ -61,3 +62,13 @@ def test_the_column_stays_at_rest_for_one_second():
     assert m["max_drift_l0"] <= 1.0
     # At rest, not sloshing: the failing variants reach 0.05-0.25 m/s.
     assert result.timeseries["u_max"].iloc[-200:].max() < 0.02
+
+
+@pytest.mark.slow
+def test_the_tanks_method_also_runs_the_seed_dam_break():
+    """One method for both tests: the tank's choices on the paper's dam break reach t = 1 s
+    within 10 % of Martin & Moyce (measured: front 9.4 %, height 1.8 %)."""
+    result = simulate(build_config("dam_break", dict(AT_REST_METHOD)))
+    assert result.ok, result.status
+    assert result.metrics["front_error_mean_rel"] <= 0.10
+    assert result.metrics["height_error_mean_rel"] <= 0.10

@@ -160,7 +160,7 @@ grid = { l0 = [0.0146, 0.0292] }
 
 
 @pytest.mark.parametrize("name, distinct", [
-    ("seed_dam_break", 11), ("convergence", 292), ("stability", 62)])
+    ("seed_dam_break", 12), ("convergence", 292), ("stability", 62)])
 def test_shipped_studies_build_every_case(name, distinct):
     """Every case's configuration and scene builds, so `lagbench study` accepts the file."""
     spec = load_study(STUDIES / f"{name}.toml")
@@ -184,10 +184,11 @@ def test_the_seed_study_covers_the_issue_and_stays_small():
     assert {0.90, 0.95, 0.97} <= values["beta"]
     assert {0.0073, 0.00365} <= values["l0"]
     assert values["t_end"] == {1.0}
-    # One factor at a time: 11 distinct runs, of which only two at l0/2 (each costs ~10).
+    # One factor at a time (and the tank's method, five at once): 12 distinct runs, of which
+    # only two at l0/2 (each costs ~10).
     points = [{**spec.base, **p} for s in spec.sweeps for p in sweep_points(s)]
     distinct = {tuple(sorted(p.items())) for p in points}
-    assert len(distinct) == 11
+    assert len(distinct) == 12
     assert sum(dict(p)["l0"] == 0.00365 for p in distinct) == 2
 
 

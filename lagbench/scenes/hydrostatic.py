@@ -12,11 +12,12 @@ displacement of a fluid particle from where it started, in units of l0;
 the end of the run (not time-averaged), y measured from the floor face and H the column
 height, so a particle of the free-surface row (held at p = 0 at y = H - l0/2) counts too.
 
-Run defaults: the seed dam break's method does not hold this column at rest. With the
-dam-break defaults the column develops a convection cell from its top corners and particles
-drift 5.7 l0 by t = 1 s (bottom pressure +2.9 %); the README tabulates what was tried. The
-column stays at rest (max drift 0.09 l0, bottom pressure -1.3 % at t = 1 s) with four
-changes, each measured as necessary (the other three kept, t = 1 s):
+Run defaults (``AT_REST_METHOD``): the seed dam break's method does not hold this column at
+rest. With the dam-break defaults the column develops a convection cell from its top
+corners and particles drift 5.7 l0 by t = 1 s (bottom pressure +2.9 %); the README
+tabulates what was tried. The column stays at rest (max drift 0.09 l0, bottom pressure
+-1.3 % at t = 1 s) with four changes, each measured as necessary (the other three kept,
+t = 1 s):
 
 - ``source=mixed:gamma=0.05`` in rate form (source.py): the column at rest is a fixed point
   of the pressure equation; with the density source (eq. 37) the pressure is re-made each
@@ -30,8 +31,12 @@ changes, each measured as necessary (the other three kept, t = 1 s):
   above the water line is negative, and clipping it to zero puts a kink into the field the
   top corners see (drift 2.2 l0).
 
-The same four changes make the dam break fail (pressure_blowup at 0.14 s): no single
-combination lagbench has passes both tests.
+A fifth, ``collision_distance=0.9`` (0.8 is the seed's), changes nothing here (no pair
+comes that close: 0.8, 0.9 and 0.95 give the same figures) but is what lets the same method
+run the seed dam break: the least-squares gradient has no pairwise repulsion, and with
+collisions from 0.8 l0 the dam break fails (pressure_blowup at 0.14 s); from 0.9 l0 it
+reaches t = 1 s with front and height errors of 9.4 % and 1.8 % (slow test
+tests/test_hydrostatic.py).
 """
 
 from __future__ import annotations
@@ -43,6 +48,13 @@ import numpy as np
 from .base import SCENES, Setup
 from .dam_break import FIGURE2_TIMES, DamBreak
 
+AT_REST_METHOD = {
+    "source": "mixed:gamma=0.05", "gradient": "mls", "walls": "extrapolated",
+    "pressure": "alpha:clip_negative=false", "collision_distance": 0.9,
+}
+"""The method choices that keep this column at rest and also run the seed dam break (see
+the module docstring); every other parameter is the seed's."""
+
 
 @SCENES.register("hydrostatic")
 @dataclass(frozen=True)
@@ -53,10 +65,7 @@ class HydrostaticTank:
     probe_rows: int = 3
     average_over: float = 0.2
 
-    run_defaults = {
-        "t_end": 1.0, "source": "mixed:gamma=0.05", "gradient": "mls",
-        "walls": "extrapolated", "pressure": "alpha:clip_negative=false",
-    }
+    run_defaults = {"t_end": 1.0, **AT_REST_METHOD}
 
     def build(self, config) -> Setup:
         tank = DamBreak(
