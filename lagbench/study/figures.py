@@ -9,6 +9,7 @@ one sweep group that differ only in ``l0`` (and the repeat seed, averaged over):
 from __future__ import annotations
 
 import math
+import textwrap
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -78,7 +79,9 @@ def _in_group(table: pd.DataFrame, group: str, full: bool = False) -> pd.DataFra
     ``full`` everything the group varied (l0 and seed included)."""
     rows = table[table["groups"].str.split(";").apply(lambda gs: group in gs)]
     column = "group_points" if full else "group_labels"
-    rows = rows.assign(label=[labels[group] for labels in rows[column]],
+    # A sweep of several factors at once has long labels: wrapped, a legend stays readable.
+    rows = rows.assign(label=[textwrap.fill(labels[group], 48, break_long_words=False)
+                              for labels in rows[column]],
                        rank=[ranks.get(group, 0) for ranks in rows["group_ranks"]])
     return rows.sort_values("rank", kind="stable")
 
