@@ -28,6 +28,7 @@ from .neighbors import find_neighbors, wrap
 from .particles import FLUID, ParticleSet, rows_where
 from .pressure import assemble
 from .scenes.base import Setup
+from .source import Source
 from .volumes import number_density
 
 STAGES = ("neighbours", "assembly", "solve", "rest")
@@ -84,7 +85,7 @@ class Stepper:
         self.free_surface = config.strategy("free_surface")
         self.walls = config.strategy("walls")
         self.solver = config.strategy("solver")
-        self.source = config.strategy("source")
+        self.source: Source = config.strategy("source")
         self.density_weight = config.strategy("density_weight")
         calib = Calibration.cached(self.dim, self.l0, self.re, self.density_weight)
         self.calib, self.n0, self.lattice_count = calib, calib.n0, calib.neighbours

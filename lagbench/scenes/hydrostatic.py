@@ -16,27 +16,26 @@ Run defaults (``AT_REST_METHOD``): the seed dam break's method does not hold thi
 rest. With the dam-break defaults the column develops a convection cell from its top
 corners and particles drift 5.7 l0 by t = 1 s (bottom pressure +2.9 %); the README
 tabulates what was tried. The column stays at rest (max drift 0.09 l0, bottom pressure
--1.3 % at t = 1 s) with four changes, each measured as necessary (the other three kept,
-t = 1 s):
+-1.3 % at t = 1 s) with five changes. Undoing one at a time (the other four kept, t = 1 s):
 
 - ``source=mixed:gamma=0.05`` in rate form (source.py): the column at rest is a fixed point
   of the pressure equation; with the density source (eq. 37) the pressure is re-made each
-  step from particle-scale volume noise (drift 16 l0);
+  step from particle-scale volume noise (drift 6.6 l0);
 - ``gradient=mls``: exact for the linear hydrostatic field; the MPS gradient with its
-  repulsive p_min reference is not (drift 8.1 l0);
+  repulsive p_min reference is not (drift 5.3 l0);
 - ``walls=extrapolated``: the wall pressures continue the fluid's linearly (Adami et al.
   2012); with MPS wall rows the divergence of a one-sided cloud drives the wall pressure
-  (pressure_blowup at 0.41 s);
+  (pressure_blowup at 0.21 s);
 - ``pressure=alpha:clip_negative=false``: the extrapolated pressure of the wall particles
   above the water line is negative, and clipping it to zero puts a kink into the field the
-  top corners see (drift 2.2 l0).
-
-A fifth, ``collision_distance=0.9`` (0.8 is the seed's), changes nothing here (no pair
-comes that close: 0.8, 0.9 and 0.95 give the same figures) but is what lets the same method
-run the seed dam break: the least-squares gradient has no pairwise repulsion, and with
-collisions from 0.8 l0 the dam break fails (pressure_blowup at 0.14 s); from 0.9 l0 it
-reaches t = 1 s with front and height errors of 9.4 % and 1.8 % (slow test
-tests/test_hydrostatic.py).
+  top corners see (with clipping: drift 0.63 l0, seven times as much, and |u| up to
+  26 mm/s after 0.3 s against 7.6; within the bound, so this one is a margin, not a need);
+- ``collision_distance=0.9`` (0.8 is the seed's) changes nothing here (no pair comes that
+  close: 0.8, 0.9 and 0.95 give the same figures) but is what lets the same method run the
+  seed dam break: the least-squares gradient has no pairwise repulsion, and with
+  collisions from 0.8 l0 the dam break fails (pressure_blowup at 0.14 s); from 0.9 l0 it
+  reaches t = 1 s with front and height errors of 9.4 % and 1.8 % (slow test
+  tests/test_hydrostatic.py).
 """
 
 from __future__ import annotations
