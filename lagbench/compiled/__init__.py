@@ -21,9 +21,11 @@ import types
 import numba
 
 if "NUMBA_THREADING_LAYER" not in os.environ:
-    # Numba's own thread pool. The OpenMP layer's threads spin while they wait, which
-    # stalls short parallel loops on a machine whose cores other processes share.
-    numba.config.THREADING_LAYER = "workqueue"
+    # OpenMP: its threads wait for the next loop spinning briefly before they sleep, so a
+    # parallel loop starts in about 10 us; the workqueue layer's threads sleep at once and
+    # take 100-250 us to wake, more than a loop over a few thousand particles runs. Threads
+    # are only used when a run has the machine to itself (study workers run one each).
+    numba.config.THREADING_LAYER = "omp"
 
 
 def set_threads(count: int | None) -> int:
@@ -50,7 +52,8 @@ def per_particle(function):
     the first argument (the loop's extent: an indptr or a per-particle array) has at least
     PARALLEL_FROM entries and more than one thread is set."""
     serial_copy = types.FunctionType(
-        function.__code__, function.__globals__, function.__name__, function.__defaults__
+        function.__code__, function.__globals__, function.__name__, function.__defaults__,
+        function.__closure__,
     )
     # A distinct name gives the serial build a cache entry of its own: Numba's cache
     # index does not tell builds of one function with different flags apart.

@@ -3,6 +3,8 @@ holds the method and its equations)."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numba import njit, prange
 
@@ -10,12 +12,13 @@ from . import per_particle
 
 
 @njit(cache=True, inline="always")
-def monomial_row(xi, h, recipe, out, row) -> None:
-    """out[row, a] = out[row, recipe[a, 0]] * xi[recipe[a, 1]] / h: each monomial is a
-    lower one times a scaled coordinate (``out[row, 0] = 1``), one product per monomial.
-    (Rows are indexed, not passed as views: a view costs a reference count.)"""
+def monomial_row(xi, h, recipe, out, row, m) -> None:
+    """out[row, a] = out[row, recipe[a, 0]] * xi[recipe[a, 1]] / h for the m monomials of
+    ``recipe``: each monomial is a lower one times a scaled coordinate (``out[row, 0] = 1``),
+    one product per monomial. (Rows are indexed, not passed as views: a view costs a
+    reference count.)"""
     out[row, 0] = 1.0
-    for a in range(1, recipe.shape[0]):
+    for a in range(1, m):
         out[row, a] = out[row, recipe[a, 0]] * (xi[row, recipe[a, 1]] / h)
 
 
@@ -24,17 +27,17 @@ def monomial_table(xi: np.ndarray, recipe: np.ndarray) -> np.ndarray:
     """P(xi) for every row of xi, one column per row of ``recipe``."""
     out = np.empty((xi.shape[0], recipe.shape[0]))
     for p in prange(xi.shape[0]):
-        monomial_row(xi, 1.0, recipe, out, p)
+        monomial_row(xi, 1.0, recipe, out, p, recipe.shape[0])
     return out
 
 
-@njit(cache=True)
-def conditioned_inverse(A, rcond, work, inverse) -> bool:
-    """Invert the symmetric positive semi-definite A into ``inverse`` by its Cholesky
-    factor (``work``: scratch of A's shape); False (and a zero inverse) when A is not
-    numerically positive definite or its 1-norm reciprocal condition number
-    1 / (|A|_1 |A^-1|_1) is not above ``rcond``."""
-    m = A.shape[0]
+@njit(cache=True, inline="always")
+def conditioned_inverse(A, rcond, work, inverse, m) -> bool:
+    """Invert the symmetric positive semi-definite m x m matrix A into ``inverse`` by its
+    Cholesky factor (``work``: scratch of A's shape); False (and a zero inverse) when A is
+    not numerically positive definite or its 1-norm reciprocal condition number
+    1 / (|A|_1 |A^-1|_1) is not above ``rcond``. (m is an argument so that a caller
+    compiled for one size, :func:`fitter`, makes it a constant.)"""
     inverse[:, :] = 0.0
     for col in range(m):  # work = L, A = L L^T
         total = A[col, col]
@@ -65,19 +68,19 @@ def conditioned_inverse(A, rcond, work, inverse) -> bool:
     for e in range(m):
         for row in range(e + 1, m):
             inverse[e, row] = inverse[row, e]
-    ratio = 1.0 / (_one_norm(A) * _one_norm(inverse))
+    ratio = 1.0 / (_one_norm(A, m) * _one_norm(inverse, m))
     if not (np.isfinite(ratio) and ratio > rcond):
         inverse[:, :] = 0.0
         return False
     return True
 
 
-@njit(cache=True)
-def _one_norm(M: np.ndarray) -> float:
+@njit(cache=True, inline="always")
+def _one_norm(M: np.ndarray, m) -> float:
     largest = 0.0
-    for c in range(M.shape[1]):
+    for c in range(m):
         total = 0.0
-        for r in range(M.shape[0]):
+        for r in range(m):
             total += abs(M[r, c])
         largest = max(largest, total)
     return largest
@@ -87,7 +90,6 @@ CHUNK = 256
 """Particles per task of the parallel fit: each task allocates its scratch arrays once."""
 
 
-@per_particle
 def fit_clouds(indptr, rij, w, h, w0, recipe, targets, rcond, keep_inverse):
     """Moments A_i = w0 e0 e0^T + sum_j w_ij P_j P_j^T of every cloud with at least as many
     points (itself included) as monomials, their conditioned inverses, and the operator
@@ -99,60 +101,77 @@ def fit_clouds(indptr, rij, w, h, w0, recipe, targets, rcond, keep_inverse):
     (n, m, m) when ``keep_inverse`` (the moving least squares needs it), else empty; pairs of
     clouds that were not fitted get zero coefficients.
     """
-    n, dim = len(indptr) - 1, rij.shape[1]
-    m, width = recipe.shape[0], targets.shape[1]
-    valid = np.zeros(n, dtype=np.bool_)
-    value_self = np.zeros(n)
-    value, grad, lap = np.zeros(len(w)), np.zeros((len(w), dim)), np.zeros(len(w))
-    inverse = np.zeros((n if keep_inverse else 0, m, m))
-    largest = 0
-    for i in range(n):
-        largest = max(largest, indptr[i + 1] - indptr[i])
-    for chunk in prange((n + CHUNK - 1) // CHUNK):
-        A, work, inv = np.empty((m, m)), np.empty((m, m)), np.empty((m, m))
-        G = np.empty((m, width))
-        P = np.empty((largest, m))  # the cloud's monomials, one row per pair
-        xi = np.empty((largest, dim))
-        for i in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
-            start, stop = indptr[i], indptr[i + 1]
-            count = stop - start
-            if count + 1 < m:
-                continue
-            for k in range(count):
-                for d in range(dim):
-                    xi[k, d] = rij[start + k, d]
-                monomial_row(xi, h, recipe, P, k)
-            # Each moment a dot product over the cloud: the sum stays in a register.
-            for a in range(m):
-                for b in range(a, m):
-                    total = 0.0
-                    for k in range(count):
-                        total += w[start + k] * P[k, a] * P[k, b]
-                    A[a, b] = total
-                    A[b, a] = total
-            A[0, 0] += w0
-            if not conditioned_inverse(A, rcond, work, inv):
-                continue
-            valid[i] = True
-            value_self[i] = w0 * inv[0, 0]
-            if keep_inverse:
-                inverse[i] = inv
-                continue
-            for a in range(m):
-                for c in range(width):
-                    total = 0.0
-                    for b in range(m):
-                        total += inv[a, b] * targets[b, c]
-                    G[a, c] = total
-            for k in range(count):
-                for c in range(width):
-                    total = 0.0
-                    for a in range(m):
-                        total += P[k, a] * G[a, c]
-                    if c == 0:
-                        value[start + k] = w[start + k] * total
-                    elif c <= dim:
-                        grad[start + k, c - 1] = w[start + k] * total
-                    else:
-                        lap[start + k] = w[start + k] * total
-    return valid, value_self, value, grad, lap, inverse
+    return fitter(recipe.shape[0])(indptr, rij, w, h, w0, recipe, targets, rcond, keep_inverse)
+
+
+@functools.cache
+def fitter(m: int):
+    """:func:`fit_clouds` and :func:`conditioned_inverse` compiled for a base of ``m``
+    monomials. A literal size lets the compiler unroll the loops over the base (the moments,
+    the Cholesky factor, the coefficients), which halves a fit against loops whose bounds
+    are read at run time; Numba's cache keeps one build per size."""
+    return _build(m)
+
+
+def _build(m: int):
+    def fit(indptr, rij, w, h, w0, recipe, targets, rcond, keep_inverse):
+        n, dim = len(indptr) - 1, rij.shape[1]
+        width = targets.shape[1]
+        valid = np.zeros(n, dtype=np.bool_)
+        value_self = np.zeros(n)
+        value, grad, lap = np.zeros(len(w)), np.zeros((len(w), dim)), np.zeros(len(w))
+        inverse = np.zeros((n if keep_inverse else 0, m, m))
+        largest = 0
+        for i in range(n):
+            largest = max(largest, indptr[i + 1] - indptr[i])
+        for chunk in prange((n + CHUNK - 1) // CHUNK):
+            A, work, inv = np.empty((m, m)), np.empty((m, m)), np.empty((m, m))
+            G = np.empty((m, width))
+            P = np.empty((largest, m))  # the cloud's monomials, one row per pair
+            xi = np.empty((largest, dim))
+            for i in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
+                start, stop = indptr[i], indptr[i + 1]
+                count = stop - start
+                if count + 1 < m:
+                    continue
+                for k in range(count):
+                    for d in range(dim):
+                        xi[k, d] = rij[start + k, d]
+                    monomial_row(xi, h, recipe, P, k, m)
+                # Each moment a dot product over the cloud: the sum stays in a register.
+                for a in range(m):
+                    for b in range(a, m):
+                        total = 0.0
+                        for k in range(count):
+                            total += w[start + k] * P[k, a] * P[k, b]
+                        A[a, b] = total
+                        A[b, a] = total
+                A[0, 0] += w0
+                if not conditioned_inverse(A, rcond, work, inv, m):
+                    continue
+                valid[i] = True
+                value_self[i] = w0 * inv[0, 0]
+                if keep_inverse:
+                    inverse[i] = inv
+                    continue
+                for a in range(m):
+                    for c in range(width):
+                        total = 0.0
+                        for b in range(m):
+                            total += inv[a, b] * targets[b, c]
+                        G[a, c] = total
+                for k in range(count):
+                    for c in range(width):
+                        total = 0.0
+                        for a in range(m):
+                            total += P[k, a] * G[a, c]
+                        if c == 0:
+                            value[start + k] = w[start + k] * total
+                        elif c <= dim:
+                            grad[start + k, c - 1] = w[start + k] * total
+                        else:
+                            lap[start + k] = w[start + k] * total
+        return valid, value_self, value, grad, lap, inverse
+
+    fit.__qualname__ = f"fit_clouds_{m}"
+    return per_particle(fit)
