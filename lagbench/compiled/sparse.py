@@ -48,6 +48,29 @@ def csr_from_triplets(rows, cols, vals, n):
 
 
 @njit(cache=True)
+def merged_entries(base_row, base_col, base_val, other_row, other_col, other_val, use_other):
+    """The entries (row, col, val) of ``base`` in rows where ``use_other`` is false, then
+    those of ``other`` in rows where it is true, each in its own order."""
+    count = 0
+    for k in range(len(base_row)):
+        count += not use_other[base_row[k]]
+    for k in range(len(other_row)):
+        count += use_other[other_row[k]]
+    row, col = np.empty(count, dtype=np.int64), np.empty(count, dtype=np.int64)
+    val = np.empty(count)
+    at = 0
+    for k in range(len(base_row)):
+        if not use_other[base_row[k]]:
+            row[at], col[at], val[at] = base_row[k], base_col[k], base_val[k]
+            at += 1
+    for k in range(len(other_row)):
+        if use_other[other_row[k]]:
+            row[at], col[at], val[at] = other_row[k], other_col[k], other_val[k]
+            at += 1
+    return row, col, val
+
+
+@njit(cache=True)
 def _root(parent, a):
     while parent[a] != a:
         parent[a] = parent[parent[a]]

@@ -15,6 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..approximation import KernelMPS, Operators
+from ..compiled.sparse import merged_entries
 from ..context import StepContext
 from ..neighbors import NeighborList
 from ..registry import Registry
@@ -155,13 +156,8 @@ def merge_rows(base: Stencil, other: Stencil, use_other: np.ndarray) -> Stencil:
     """Rows of ``other`` where ``use_other`` (per particle) is true, of ``base`` elsewhere."""
     if base.row_scale is not None or other.row_scale is not None:
         raise ValueError("weak-form (row-scaled) stencils are not merged with other rows")
-    keep_base = ~use_other[base.row]
-    keep_other = use_other[other.row]
-    return Stencil(
-        base.n,
-        np.concatenate([base.row[keep_base], other.row[keep_other]]),
-        np.concatenate([base.col[keep_base], other.col[keep_other]]),
-        np.concatenate([base.offdiag[keep_base], other.offdiag[keep_other]]),
-        np.where(use_other, other.diag, base.diag),
+    row, col, offdiag = merged_entries(
+        base.row, base.col, base.offdiag, other.row, other.col, other.offdiag, use_other
     )
+    return Stencil(base.n, row, col, offdiag, np.where(use_other, other.diag, base.diag))
 
