@@ -15,6 +15,7 @@ particles (norms and dot products of the Krylov solver) run serially for the sam
 
 from __future__ import annotations
 
+import functools
 import os
 import types
 
@@ -47,27 +48,45 @@ more than they save (the seed dam break's 1,298 particles run on one thread), mo
 when other processes hold the cores."""
 
 
-def per_particle(function):
+DIM = 0
+"""The space dimension a build of :func:`per_particle` with ``dimension_of`` is compiled
+for: each such build sees its own value (2 or 3) here; 0 is never compiled."""
+
+
+def per_particle(function=None, *, dimension_of: int | None = None):
     """``function`` compiled serially and in parallel; calls run the parallel build when
     the first argument (the loop's extent: an indptr or a per-particle array) has at least
-    PARALLEL_FROM entries and more than one thread is set."""
-    serial_copy = types.FunctionType(
-        function.__code__, function.__globals__, function.__name__, function.__defaults__,
-        function.__closure__,
-    )
-    # A distinct name gives the serial build a cache entry of its own: Numba's cache
-    # index does not tell builds of one function with different flags apart.
-    serial_copy.__qualname__ = function.__qualname__ + "_serial"
-    serial = numba.njit(cache=True)(serial_copy)
-    parallel = numba.njit(cache=True, parallel=True)(function)
+    PARALLEL_FROM entries and more than one thread is set.
+
+    With ``dimension_of``, the body reads the space dimension from the global ``DIM``, and
+    each build is made once per dimension, taken from ``args[dimension_of].shape[1]`` at
+    call time. A literal dimension lets the compiler unroll the loops over the axes, which
+    are most of the loop body's control flow in two dimensions (the Lind shifting runs 1.7x
+    faster with it)."""
+    if function is None:
+        return functools.partial(per_particle, dimension_of=dimension_of)
+    builds = {}
+
+    def build(parallel: bool, dim: int | None):
+        key = (parallel, dim)
+        if key not in builds:
+            namespace = function.__globals__ if dim is None else {**function.__globals__,
+                                                                  "DIM": dim}
+            copy = types.FunctionType(function.__code__, namespace, function.__name__,
+                                      function.__defaults__, function.__closure__)
+            # A distinct name gives each build a cache entry of its own: Numba's cache
+            # index does not tell builds of one function with other flags or globals apart.
+            copy.__qualname__ = (function.__qualname__ + ("" if parallel else "_serial")
+                                 + ("" if dim is None else f"_d{dim}"))
+            builds[key] = numba.njit(cache=True, parallel=parallel)(copy)
+        return builds[key]
 
     def run(*args):
-        if len(args[0]) >= PARALLEL_FROM and numba.get_num_threads() > 1:
-            return parallel(*args)
-        return serial(*args)
+        parallel = len(args[0]) >= PARALLEL_FROM and numba.get_num_threads() > 1
+        dim = None if dimension_of is None else args[dimension_of].shape[1]
+        return build(parallel, dim)(*args)
 
     run.__doc__, run.__name__, run.__qualname__ = (
         function.__doc__, function.__name__, function.__qualname__,
     )
-    run.serial, run.parallel = serial, parallel
     return run

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from . import per_particle
+from . import DIM, per_particle
 
 CHUNK = 256
 """Points per task of the parallel loops: each task allocates its scratch arrays once
@@ -113,13 +113,13 @@ def _runs(home, count, periodic, runs):
     return total
 
 
-@per_particle
+@per_particle(dimension_of=3)
 def _scan(order, start, cell_count, position, sorted_position, box, radius, offset, out_j,
           fill):
     """Cell by cell (the runs around a cell are found once for all its points): per point,
     how many points its runs hold (``fill`` False: a bound on its neighbour count), or its
     neighbours, written from offset[p] of ``out_j`` in increasing order (``fill`` True)."""
-    n, dim = position.shape
+    n, dim = position.shape[0], DIM
     periodic = len(box) > 0
     found = np.zeros(n, dtype=np.int64)
     radius2 = radius * radius
@@ -140,17 +140,17 @@ def _scan(order, start, cell_count, position, sorted_position, box, radius, offs
                 for r in range(count):
                     for q in range(start[runs[r, 0]], start[runs[r, 1]]):
                         j = order[q]
-                        if j == p:
-                            continue
                         dist2 = 0.0
                         for d in range(dim):
                             delta = sorted_position[q, d] - position[p, d]
                             if periodic:
                                 delta -= box[d] * np.rint(delta / box[d])
                             dist2 += delta * delta
-                        if dist2 <= radius2:
-                            out_j[at] = j
-                            at += 1
+                        # Every candidate is written and only a neighbour advances the end:
+                        # the list has room for all candidates (the counting pass), and no
+                        # branch on the distance is left to be mispredicted.
+                        out_j[at] = j
+                        at += (dist2 <= radius2) & (j != p)
                 _insertion_sort(out_j, offset[p], at)
                 found[p] = at - offset[p]
     return found
@@ -181,10 +181,10 @@ def _compact(bound_offset, found, scratch):
     return indptr, j
 
 
-@per_particle
+@per_particle(dimension_of=2)
 def _pair_geometry(indptr, j, position, box):
     """i of every pair, rij = x_j - x_i (minimum image) and |rij|."""
-    n, dim = position.shape
+    n, dim = position.shape[0], DIM
     periodic = len(box) > 0
     i_of = np.empty(len(j), dtype=np.int64)
     rij = np.empty((len(j), dim))

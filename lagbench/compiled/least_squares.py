@@ -8,7 +8,7 @@ import functools
 import numpy as np
 from numba import njit, prange
 
-from . import per_particle
+from . import DIM, per_particle
 
 
 @njit(cache=True, inline="always")
@@ -115,7 +115,7 @@ def fitter(m: int):
 
 def _build(m: int):
     def fit(indptr, rij, w, h, w0, recipe, targets, rcond, keep_inverse):
-        n, dim = len(indptr) - 1, rij.shape[1]
+        n, dim = len(indptr) - 1, DIM
         width = targets.shape[1]
         valid = np.zeros(n, dtype=np.bool_)
         value_self = np.zeros(n)
@@ -174,4 +174,4 @@ def _build(m: int):
         return valid, value_self, value, grad, lap, inverse
 
     fit.__qualname__ = f"fit_clouds_{m}"
-    return per_particle(fit)
+    return per_particle(fit, dimension_of=1)

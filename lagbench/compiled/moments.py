@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from . import per_particle
+from . import DIM, per_particle
 from .weights import weight_value
 
 CHUNK = 256
@@ -14,7 +14,7 @@ CHUNK = 256
 
 
 @njit(cache=True)
-def smallest_eigenvalue(M) -> float:
+def smallest_eigenvalue(M, dim) -> float:
     """The smallest eigenvalue of the symmetric 1x1, 2x2 or 3x3 matrix M, in closed form:
     the 2x2 one as mean - radius of its eigenvalue circle; the 3x3 one by the trigonometric
     solution of the characteristic cubic (Smith 1961), the diagonal's least entry when M is
@@ -25,7 +25,6 @@ def smallest_eigenvalue(M) -> float:
     .. [1] Smith, O. K. (1961). Eigenvalues of a symmetric 3 x 3 matrix. Communications of
        the ACM 4, 168.
     """
-    dim = M.shape[0]
     if dim == 1:
         return M[0, 0]
     if dim == 2:
@@ -46,11 +45,11 @@ def smallest_eigenvalue(M) -> float:
     return q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)
 
 
-@per_particle
+@per_particle(dimension_of=1)
 def smallest_moment_eigenvalues(indptr, rij, dist, radius, kind, parameter):
     """lambda_min(sum_j w(r_ij) r_ij r_ij^T) of every particle, w the weight ``kind``
     (compiled/weights.py) of radius ``radius``."""
-    n, dim = len(indptr) - 1, rij.shape[1]
+    n, dim = len(indptr) - 1, DIM
     out = np.empty(n)
     for chunk in prange((n + CHUNK - 1) // CHUNK):
         M = np.empty((dim, dim))
@@ -64,5 +63,5 @@ def smallest_moment_eigenvalues(indptr, rij, dist, radius, kind, parameter):
             for a in range(dim):
                 for b in range(a):
                     M[a, b] = M[b, a]
-            out[i] = smallest_eigenvalue(M)
+            out[i] = smallest_eigenvalue(M, dim)
     return out

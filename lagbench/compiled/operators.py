@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from . import per_particle
+from . import DIM, per_particle
 from .weights import weight_slope, weight_value
 
 
@@ -28,10 +28,10 @@ def value_rows(indptr, j, value, value_self, f):
     return out
 
 
-@per_particle
+@per_particle(dimension_of=2)
 def gradient_rows(indptr, j, grad, f, reference):
     """out[i, d] = sum_k grad[k, d] (f[j[k]] - reference[i]) over the pairs k of i."""
-    n, dim = len(indptr) - 1, grad.shape[1]
+    n, dim = len(indptr) - 1, DIM
     out = np.zeros((n, dim))
     for i in prange(n):
         for k in range(indptr[i], indptr[i + 1]):
@@ -54,10 +54,10 @@ def laplacian_rows(indptr, j, lap, f):
     return out
 
 
-@per_particle
+@per_particle(dimension_of=2)
 def divergence_rows(indptr, j, grad, v):
     """out[i] = sum_k grad[k] . (v[j[k]] - v[i]) over the pairs k of i."""
-    n, dim = len(indptr) - 1, grad.shape[1]
+    n, dim = len(indptr) - 1, DIM
     out = np.empty(n)
     for i in prange(n):
         total = 0.0
@@ -81,12 +81,12 @@ def _cloud_weights(start, stop, dist, radius, kind, parameter, out):
     return total
 
 
-@per_particle
+@per_particle(dimension_of=1)
 def mps_coefficients(indptr, rij, dist, radius, kind, parameter, n0, lam):
     """The MPS kernel operators (approximation.kernel.KernelMPS) of every pair, w the weight
     ``kind`` evaluated in the loop: (value, value_self, grad, lap, total), total the number
     density sum_j w_ij of each particle."""
-    n, dim = len(indptr) - 1, rij.shape[1]
+    n, dim = len(indptr) - 1, DIM
     value, lap = np.empty(len(dist)), np.empty(len(dist))
     grad = np.empty((len(dist), dim))
     value_self, total = np.empty(n), np.empty(n)
@@ -108,11 +108,11 @@ def mps_coefficients(indptr, rij, dist, radius, kind, parameter, n0, lam):
     return value, value_self, grad, lap, total
 
 
-@per_particle
+@per_particle(dimension_of=1)
 def sph_coefficients(indptr, rij, dist, radius, kind, parameter, volume, w0):
     """The SPH kernel operators (approximation.kernel.KernelSPH) of every pair, w and w'
     of the weight ``kind`` evaluated in the loop: (value, value_self, grad, lap)."""
-    n, dim = len(indptr) - 1, rij.shape[1]
+    n, dim = len(indptr) - 1, DIM
     value, lap = np.empty(len(dist)), np.empty(len(dist))
     grad = np.empty((len(dist), dim))
     value_self = np.empty(n)

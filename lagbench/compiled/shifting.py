@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from . import per_particle
+from . import DIM, per_particle
 from .weights import WENDLAND, weight_slope, weight_value
 
 CHUNK = 256
@@ -21,10 +21,10 @@ TINY = np.finfo(np.float64).tiny
 
 
 @njit(cache=True, inline="always")
-def _separation(position, i, j, box, out):
+def _separation(position, i, j, box, out, dim):
     """out = x_j - x_i (minimum image in a periodic box); returns |x_j - x_i|."""
     total = 0.0
-    for d in range(position.shape[1]):
+    for d in range(dim):
         delta = position[j, d] - position[i, d]
         if len(box) > 0:
             delta -= box[d] * np.rint(delta / box[d])
@@ -34,11 +34,10 @@ def _separation(position, i, j, box, out):
 
 
 @njit(cache=True, inline="always")
-def _symmetric_inverse(M, inverse):
+def _symmetric_inverse(M, inverse, dim):
     """inverse = M^-1 of the symmetric 1x1, 2x2 or 3x3 matrix M (its upper triangle is read)
     by the adjugate over the determinant; returns det M (inverse is not written when it is
     zero)."""
-    dim = M.shape[0]
     if dim == 1:
         det = M[0, 0]
         if det != 0.0:
@@ -65,19 +64,18 @@ def _symmetric_inverse(M, inverse):
 
 @njit(cache=True, inline="always")
 def _gradient_at(i, indptr, j, position, velocity, fluid, box, radius, rij, moment, rhs,
-                 inverse, gradient):
+                 inverse, gradient, dim):
     """gradient[k, d] = du_k/dx_d at particle i: the linear least-squares fit of u over its
     fluid neighbours with the Wendland weight; zero where the moment matrix is singular
     (|det| <= 1e-8 trace^d); by the inverse of the symmetric moment matrix, which passes the
     guard only well conditioned. rij, moment, rhs, inverse: scratch."""
-    dim = position.shape[1]
     moment[:, :] = 0.0
     rhs[:, :] = 0.0  # rhs[k, d] = sum_j w du_k rij_d
     for k in range(indptr[i], indptr[i + 1]):
         q = j[k]
         if not fluid[q]:
             continue
-        dist = _separation(position, i, q, box, rij)
+        dist = _separation(position, i, q, box, rij, dim)
         w = weight_value(WENDLAND, 0.0, dist, radius)
         for a in range(dim):
             wr = w * rij[a]
@@ -89,7 +87,7 @@ def _gradient_at(i, indptr, j, position, velocity, fluid, box, radius, rij, mome
     for a in range(dim):
         trace += moment[a, a]
     scale = max(trace**dim, TINY)
-    det = _symmetric_inverse(moment, inverse)
+    det = _symmetric_inverse(moment, inverse, dim)
     good = abs(det) > 1e-8 * scale
     for c in range(dim):
         for a in range(dim):
@@ -100,28 +98,28 @@ def _gradient_at(i, indptr, j, position, velocity, fluid, box, radius, rij, mome
             gradient[c, a] = total
 
 
-@per_particle
+@per_particle(dimension_of=2)
 def velocity_gradients(indptr, j, position, velocity, fluid, box, radius):
     """grad u of every particle, (n, d, d) with [i, k, d] = du_k/dx_d (_gradient_at)."""
-    n, dim = position.shape
+    n, dim = position.shape[0], DIM
     out = np.zeros((n, dim, dim))
     for chunk in prange((n + CHUNK - 1) // CHUNK):
         rij, moment = np.empty(dim), np.empty((dim, dim))
         rhs, inverse = np.empty((dim, dim)), np.empty((dim, dim))
         for i in range(chunk * CHUNK, min(n, (chunk + 1) * CHUNK)):
             _gradient_at(i, indptr, j, position, velocity, fluid, box, radius, rij, moment,
-                         rhs, inverse, out[i])
+                         rhs, inverse, out[i], dim)
     return out
 
 
-@per_particle
+@per_particle(dimension_of=2)
 def lind_shift(indptr, j, position, velocity, surface, fluid, box, radius, l0, coefficient,
                cap):
     """The shift delta r and the carried velocity u + (delta r . grad) u of every particle
     (shifting.LindShifting: delta r = -coefficient h^2 grad C, h = radius / 2, with the
     free-surface correction and the cap ``cap`` on |delta r|); solid particles keep
     delta r = 0 and their velocity. Returns (delta, velocity)."""
-    n, dim = position.shape
+    n, dim = position.shape[0], DIM
     h = radius / 2.0
     norm = 7.0 / (4.0 * np.pi * h**2) if dim == 2 else 21.0 / (16.0 * np.pi * h**3)
     volume_slope = norm * l0**dim
@@ -137,7 +135,7 @@ def lind_shift(indptr, j, position, velocity, surface, fluid, box, radius, l0, c
             grad_c[:] = 0.0
             near = surface[i]
             for k in range(indptr[i], indptr[i + 1]):
-                dist = _separation(position, i, j[k], box, rij)
+                dist = _separation(position, i, j[k], box, rij, dim)
                 near = near or surface[j[k]]
                 if dist > 0.0:
                     slope = -weight_slope(WENDLAND, 0.0, dist, radius)  # >= 0
@@ -163,7 +161,7 @@ def lind_shift(indptr, j, position, velocity, surface, fluid, box, radius, l0, c
                 for d in range(dim):
                     delta[i, d] *= cap / length
             _gradient_at(i, indptr, j, position, velocity, fluid, box, radius, rij, moment,
-                         rhs, inverse, gradient)
+                         rhs, inverse, gradient, dim)
             for c in range(dim):
                 total = 0.0
                 for d in range(dim):
