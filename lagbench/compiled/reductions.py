@@ -58,6 +58,7 @@ def pair_subset(n, i, j, rij, dist, keep):
     for k in range(len(keep)):
         if keep[k]:
             out_i[at], out_j[at], out_dist[at] = i[k], j[k], dist[k]
-            out_rij[at] = rij[k]
+            for d in range(rij.shape[1]):  # not out_rij[at] = rij[k]: a view per pair
+                out_rij[at, d] = rij[k, d]
             at += 1
     return counts, indptr, out_i, out_j, out_rij, out_dist
