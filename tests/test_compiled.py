@@ -5,10 +5,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 from lagbench.approximation import APPROXIMATIONS
 from lagbench.cli import main
 from lagbench.compiled import PARALLEL_FROM, set_threads
+from lagbench.compiled.krylov import bicgstab_ilu0
 from lagbench.laplacian import moment_ratio
 from lagbench.neighbors import find_neighbors
 from lagbench.particles import FLUID, ParticleSet
@@ -34,10 +36,35 @@ def test_results_do_not_depend_on_the_thread_count(restore_threads):
     for threads in (1, 2):
         set_threads(threads)
         pairs = find_neighbors(points, 2.1 * L0)
+        linear = APPROXIMATIONS.resolve("mls1").operators(pairs, L0)
         ops = APPROXIMATIONS.resolve("mls2").operators(pairs, L0)
-        results.append((pairs.j, pairs.rij, ops.lap, ops.grad, pairs.sum(ops.lap)))
+        results.append((pairs.j, pairs.rij, ops.lap, ops.grad, pairs.sum(ops.lap), linear.grad))
     for one, two in zip(*results, strict=True):
         np.testing.assert_array_equal(one, two)
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two threads")
+def test_ilu_bicgstab_does_not_depend_on_the_thread_count(restore_threads):
+    """The threaded products and updates of BiCGStab, the serial dot products and
+    triangular solves: the same iterates, to the bit, on 1 and 2 threads, and the
+    tolerance reached on a non-symmetric system of more than PARALLEL_FROM unknowns."""
+    side = 70
+    grid = sp.diags([4.0, -1.2, -0.8], [0, -1, 1], shape=(side, side))
+    matrix = (sp.kron(sp.identity(side), grid) + sp.kron(grid, sp.identity(side))
+              - 4.0 * sp.identity(side * side) + sp.identity(side * side) * 1e-3).tocsr()
+    assert matrix.shape[0] >= PARALLEL_FROM
+    rhs = np.random.default_rng(5).standard_normal(matrix.shape[0])
+    results = []
+    for threads in (1, 2):
+        set_threads(threads)
+        x, iterations, converged = bicgstab_ilu0(
+            matrix.indptr, matrix.indices, matrix.data, rhs, np.zeros_like(rhs), 1e-10, 500
+        )
+        assert converged and iterations > 5
+        assert np.linalg.norm(matrix @ x - rhs) <= 1e-10 * np.linalg.norm(rhs)
+        results.append((x, iterations))
+    np.testing.assert_array_equal(results[0][0], results[1][0])
+    assert results[0][1] == results[1][1]
 
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two threads")

@@ -26,7 +26,9 @@ if "NUMBA_THREADING_LAYER" not in os.environ:
     # parallel loop starts in about 10 us; the workqueue layer's threads sleep at once and
     # take 100-250 us to wake, more than a loop over a few thousand particles runs. Threads
     # are only used when a run has the machine to itself (study workers run one each).
-    numba.config.THREADING_LAYER = "omp"
+    # Where OpenMP cannot be loaded, the workqueue layer still can.
+    numba.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
+    numba.config.THREADING_LAYER = "default"
 
 
 def set_threads(count: int | None) -> int:
@@ -61,7 +63,7 @@ def per_particle(function=None, *, dimension_of: int | None = None):
     With ``dimension_of``, the body reads the space dimension from the global ``DIM``, and
     each build is made once per dimension, taken from ``args[dimension_of].shape[1]`` at
     call time. A literal dimension lets the compiler unroll the loops over the axes, which
-    are most of the loop body's control flow in two dimensions (the Lind shifting runs 1.7x
+    are most of the loop body's control flow in two dimensions (the Lind shifting runs 1.5x
     faster with it)."""
     if function is None:
         return functools.partial(per_particle, dimension_of=dimension_of)

@@ -1,8 +1,9 @@
 """The sensors' pressure reconstruction at points on a wall (sensors.py holds the method).
 
-One pass over the fluid particles per point accumulates the Shepard sums and the normal
-equations of the weighted linear fit; the fit is read where its normal matrix is well
-conditioned. The sums run in particle order, serially: a sensor reads a few points.
+One pass per point over the fluid particles near the points accumulates the Shepard sums
+and the normal equations of the weighted linear fit; the fit is read where its normal
+matrix is well conditioned. The sums run in particle order, serially: a sensor reads a
+few points.
 """
 
 from __future__ import annotations
@@ -21,15 +22,31 @@ def reconstruct_at(points, position, pressure, fluid, radius, condition_limit):
     Wendland C2 weights of the distance."""
     n_points, dim = points.shape
     out = np.zeros(n_points)
+    if n_points == 0:
+        return out
     basis = np.empty(dim + 1)
+    # The fluid particles in the points' bounding box grown by the radius, in particle
+    # order: no other particle is within the radius of a point, so the sums are those over
+    # every particle, at the cost of one pass over the particles instead of one per point.
+    low, high = np.empty(dim), np.empty(dim)
+    for a in range(dim):
+        low[a], high[a] = points[:, a].min() - radius, points[:, a].max() + radius
+    candidates = np.empty(len(position), dtype=np.int64)
+    count = 0
+    for m in range(len(position)):
+        inside = fluid[m]
+        for a in range(dim):
+            inside = inside and low[a] <= position[m, a] <= high[a]
+        if inside:
+            candidates[count] = m
+            count += 1
     for k in range(n_points):
         normal = np.zeros((dim + 1, dim + 1))
         rhs = np.zeros(dim + 1)
         weights = weighted = 0.0
         near = 0
-        for m in range(len(position)):
-            if not fluid[m]:
-                continue
+        for c in range(count):
+            m = candidates[c]
             squared = 0.0
             for a in range(dim):
                 offset = position[m, a] - points[k, a]
