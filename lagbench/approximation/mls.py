@@ -208,9 +208,11 @@ def least_squares_operators(
         bad_pair = bad[pairs.i]
         total = np.full(pairs.n, weight.self_weight(h))
         if bad_pair.any():
-            w = weight(pairs.dist, h)
-            total += pairs.sum(w)
-            ops.value[bad_pair] = (w / total[pairs.i])[bad_pair]
+            # Only the bad rows' pairs are weighed: a handful among all of them.
+            rows = pairs.subset(bad_pair)
+            w = weight(rows.dist, h)
+            total += rows.sum(w)
+            ops.value[bad_pair] = w / total[rows.i]
             ops.grad[bad_pair] = 0.0
             ops.lap[bad_pair] = 0.0
         ops.value_self[bad] = weight.self_weight(h) / total[bad]
