@@ -87,13 +87,15 @@ def anchored(indptr, indices, data, alpha):
     anchored_row = np.zeros(n, dtype=np.bool_)
     for i in range(n):
         total, diagonal = 0.0, 0.0
+        a = _root(parent, i)  # the root of i's group, kept through the row's unions
         for k in range(indptr[i], indptr[i + 1]):
             total += data[k]
             if indices[k] == i:
                 diagonal = data[k]
-            a, b = _root(parent, i), _root(parent, indices[k])
+            b = _root(parent, indices[k])
             if a != b:
                 parent[max(a, b)] = min(a, b)
+                a = min(a, b)
         anchored_row[i] = total > alpha + 1e-9 * abs(diagonal)
     group = np.zeros(n, dtype=np.bool_)
     for i in range(n):
