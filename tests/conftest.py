@@ -1,4 +1,10 @@
-"""Test configuration: the hypothesis profiles of the property tests.
+"""Test configuration: one thread for the compiled loops, and the hypothesis profiles of
+the property tests.
+
+The tests run the compiled loops on one thread, their serial builds: the parallel builds
+take about 50 s to compile with an empty compilation cache, as in CI. The thread-count
+tests (tests/test_compiled.py, slow) run the parallel builds and compare them with the
+serial ones bit for bit; subprocesses (``python -m lagbench``) keep their own default.
 
 ``lagbench`` (the default, for CI): 25 examples per test, derandomised, so every run
 draws the same clouds and a failure reproduces at once.
@@ -19,7 +25,16 @@ from __future__ import annotations
 
 import os
 
+import pytest
 from hypothesis import HealthCheck, settings
+
+from lagbench.compiled import set_threads
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    """Every test starts on one thread (an in-process ``lagbench run`` sets the cores)."""
+    set_threads(1)
 
 PROFILE_VARIABLE = "LAGBENCH_HYPOTHESIS_PROFILE"
 

@@ -22,10 +22,14 @@ L0 = 0.01
 
 @pytest.fixture
 def restore_threads():
+    before = numba.get_num_threads()
     yield
-    set_threads(None)
+    set_threads(before)
 
 
+# The thread-count tests are slow: their first calls on two threads compile the parallel
+# builds of the loops they cover, about 50 s together with an empty compilation cache.
+@pytest.mark.slow
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two threads")
 def test_results_do_not_depend_on_the_thread_count(restore_threads):
     """Above PARALLEL_FROM particles the loops run on the thread pool; each particle's
@@ -43,6 +47,7 @@ def test_results_do_not_depend_on_the_thread_count(restore_threads):
         np.testing.assert_array_equal(one, two)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two threads")
 def test_ilu_bicgstab_does_not_depend_on_the_thread_count(restore_threads):
     """The threaded products and updates of BiCGStab, the serial dot products and
@@ -67,6 +72,7 @@ def test_ilu_bicgstab_does_not_depend_on_the_thread_count(restore_threads):
     assert results[0][1] == results[1][1]
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two threads")
 def test_shifting_and_moment_ratio_do_not_depend_on_the_thread_count(restore_threads):
     points = jittered_lattice((80, 80), L0, 0.2, seed=4)

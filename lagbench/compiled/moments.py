@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from . import DIM, per_particle
+from . import per_particle
 from .weights import weight_value
 
 CHUNK = 256
@@ -45,11 +45,11 @@ def smallest_eigenvalue(M, dim) -> float:
     return q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)
 
 
-@per_particle(dimension_of=1)
+@per_particle
 def smallest_moment_eigenvalues(indptr, rij, dist, radius, kind, parameter):
     """lambda_min(sum_j w(r_ij) r_ij r_ij^T) of every particle, w the weight ``kind``
     (compiled/weights.py) of radius ``radius``."""
-    n, dim = len(indptr) - 1, DIM
+    n, dim = len(indptr) - 1, rij.shape[1]
     out = np.empty(n)
     for chunk in prange((n + CHUNK - 1) // CHUNK):
         M = np.empty((dim, dim))

@@ -28,10 +28,10 @@ def value_rows(indptr, j, value, value_self, f):
     return out
 
 
-@per_particle(dimension_of=2)
+@per_particle
 def gradient_rows(indptr, j, grad, f, reference):
     """out[i, d] = sum_k grad[k, d] (f[j[k]] - reference[i]) over the pairs k of i."""
-    n, dim = len(indptr) - 1, DIM
+    n, dim = len(indptr) - 1, grad.shape[1]
     out = np.zeros((n, dim))
     for i in prange(n):
         for k in range(indptr[i], indptr[i + 1]):
@@ -54,10 +54,10 @@ def laplacian_rows(indptr, j, lap, f):
     return out
 
 
-@per_particle(dimension_of=2)
+@per_particle
 def divergence_rows(indptr, j, grad, v):
     """out[i] = sum_k grad[k] . (v[j[k]] - v[i]) over the pairs k of i."""
-    n, dim = len(indptr) - 1, DIM
+    n, dim = len(indptr) - 1, grad.shape[1]
     out = np.empty(n)
     for i in prange(n):
         total = 0.0
@@ -108,11 +108,11 @@ def mps_coefficients(indptr, rij, dist, radius, kind, parameter, n0, lam):
     return value, value_self, grad, lap, total
 
 
-@per_particle(dimension_of=1)
+@per_particle
 def sph_coefficients(indptr, rij, dist, radius, kind, parameter, volume, w0):
     """The SPH kernel operators (approximation.kernel.KernelSPH) of every pair, w and w'
     of the weight ``kind`` evaluated in the loop: (value, value_self, grad, lap)."""
-    n, dim = len(indptr) - 1, DIM
+    n, dim = len(indptr) - 1, rij.shape[1]
     value, lap = np.empty(len(dist)), np.empty(len(dist))
     grad = np.empty((len(dist), dim))
     value_self = np.empty(n)

@@ -31,6 +31,12 @@ CASES = {
     "seed-1298": dict(l0=SEED_L0, particles=1298, rounds=20),
     "fine-20k": dict(l0=SEED_L0 / 5, particles=22418, rounds=5),  # 100 x 200 fluid
 }
+CASE_PARAMS = [
+    "seed-1298",
+    # Slow: the first step above PARALLEL_FROM particles on two threads compiles every
+    # parallel loop, about 45 s of a default run with an empty compilation cache.
+    pytest.param("fine-20k", marks=pytest.mark.slow),
+]
 
 
 def fresh_stepper(config):
@@ -61,7 +67,7 @@ def bench_one_step(benchmark, config, rounds):
     return stepper, record
 
 
-@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("case", CASE_PARAMS)
 @pytest.mark.parametrize("approximation", APPROXIMATIONS)
 def test_bench_one_step(benchmark, approximation, case):
     spec = CASES[case]
@@ -79,10 +85,7 @@ def test_bench_one_step_85k_threads(benchmark, threads):
     their ratio is the speed-up of the parallel loops (the solve, pyamg, is serial)."""
     config = build_config("dam_break", {"l0": SEED_L0 / 10})
     set_threads(threads)
-    try:
-        stepper, record = bench_one_step(benchmark, config, rounds=3)
-    finally:
-        set_threads(None)
+    stepper, record = bench_one_step(benchmark, config, rounds=3)
     benchmark.extra_info["threads"] = threads
     assert stepper.ps.n == 84818
     assert record.p_max > 0
