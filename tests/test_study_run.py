@@ -90,6 +90,7 @@ def test_a_study_runs_every_case_and_tabulates_it(mixed_study):
     assert set(ok.l0) == {0.0292, 0.0146, 0.0073}
 
 
+@pytest.mark.slow  # 12 s: the study runs twice more
 def test_a_rerun_does_no_work_and_force_reruns(mixed_study, tmp_path, capsys):
     path, fixture_out, _ = mixed_study
     out = tmp_path / "mixed"  # a copy: the fixture's folder is read by other tests
@@ -196,6 +197,7 @@ def test_report_regenerates_without_running_and_shows_only_sections_with_data(
     assert "no study.json" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # 14 s: a study in a subprocess, killed and run again
 def test_a_killed_study_restarts_losing_and_repeating_nothing(tmp_path):
     # Cases of ~0.3-0.5 s each, one worker, so the kill lands after some finished cases and
     # during a running one.
