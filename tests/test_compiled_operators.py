@@ -66,9 +66,9 @@ def test_the_closed_form_smallest_eigenvalue_matches_lapack(dim):
         half = rng.normal(size=(dim, dim))
         M = half @ half.T + rng.uniform(0, 1) * np.eye(dim)
         lowest = np.linalg.eigvalsh(M)[0]
-        assert smallest_eigenvalue(M, len(M)) == pytest.approx(lowest, abs=1e-12 * np.abs(M).max())
+        assert smallest_eigenvalue(M) == pytest.approx(lowest, abs=1e-12 * np.abs(M).max())
     for M in (np.diag([3.0, 1.0, 2.0][:dim]), np.eye(dim), np.zeros((dim, dim))):
-        assert smallest_eigenvalue(M, len(M)) == np.linalg.eigvalsh(M)[0]
+        assert smallest_eigenvalue(M) == np.linalg.eigvalsh(M)[0]
 
 
 def test_the_moment_ratio_of_a_3d_lattice_is_one():

@@ -5,8 +5,9 @@ names and docstrings; the loop bodies they call live here. Every function is com
 with ``cache=True``: the first process pays the compilation once, later processes (and a
 study's spawned workers) load the machine code from ``__pycache__``.
 
-Loops over particles (``prange``) are compiled twice, serially and in parallel
-(:func:`per_particle`); the parallel build runs when the process has more than one thread
+Loops over particles (``prange``) are compiled twice, serially and in parallel, and those
+whose body loops over the axes once more per space dimension (:func:`per_particle`); the
+parallel build runs when the process has more than one thread
 (:func:`set_threads`) and the loop is long enough to pay for waking them. Each particle
 writes only its own outputs, and every sum over a particle's pairs runs in pair order
 within one thread, so the results do not depend on the thread count; sums over all

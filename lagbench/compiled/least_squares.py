@@ -110,10 +110,7 @@ def fitter(m: int):
     monomials. A literal size lets the compiler unroll the loops over the base (the moments,
     the Cholesky factor, the coefficients), which halves a fit against loops whose bounds
     are read at run time; Numba's cache keeps one build per size."""
-    return _build(m)
 
-
-def _build(m: int):
     def fit(indptr, rij, w, h, w0, recipe, targets, rcond, keep_inverse):
         n, dim = len(indptr) - 1, DIM
         width = targets.shape[1]

@@ -14,7 +14,7 @@ CHUNK = 256
 
 
 @njit(cache=True)
-def smallest_eigenvalue(M, dim) -> float:
+def smallest_eigenvalue(M) -> float:
     """The smallest eigenvalue of the symmetric 1x1, 2x2 or 3x3 matrix M, in closed form:
     the 2x2 one as mean - radius of its eigenvalue circle; the 3x3 one by the trigonometric
     solution of the characteristic cubic (Smith 1961), the diagonal's least entry when M is
@@ -25,6 +25,7 @@ def smallest_eigenvalue(M, dim) -> float:
     .. [1] Smith, O. K. (1961). Eigenvalues of a symmetric 3 x 3 matrix. Communications of
        the ACM 4, 168.
     """
+    dim = M.shape[0]
     if dim == 1:
         return M[0, 0]
     if dim == 2:
@@ -63,5 +64,5 @@ def smallest_moment_eigenvalues(indptr, rij, dist, radius, kind, parameter):
             for a in range(dim):
                 for b in range(a):
                     M[a, b] = M[b, a]
-            out[i] = smallest_eigenvalue(M, dim)
+            out[i] = smallest_eigenvalue(M)
     return out
