@@ -12,14 +12,14 @@ from . import DIM, per_particle
 
 
 @njit(cache=True, inline="always")
-def monomial_row(xi, h, recipe, out, row, m) -> None:
-    """out[row, a] = out[row, recipe[a, 0]] * xi[recipe[a, 1]] / h for the m monomials of
-    ``recipe``: each monomial is a lower one times a scaled coordinate (``out[row, 0] = 1``),
-    one product per monomial. (Rows are indexed, not passed as views: a view costs a
-    reference count.)"""
+def monomial_row(xi, recipe, out, row, m) -> None:
+    """out[row, a] = out[row, recipe[a, 0]] * xi[row, recipe[a, 1]] for the m monomials of
+    ``recipe``: each monomial is a lower one times a coordinate (``out[row, 0] = 1``), one
+    product per monomial. (Rows are indexed, not passed as views: a view costs a reference
+    count.)"""
     out[row, 0] = 1.0
     for a in range(1, m):
-        out[row, a] = out[row, recipe[a, 0]] * (xi[row, recipe[a, 1]] / h)
+        out[row, a] = out[row, recipe[a, 0]] * xi[row, recipe[a, 1]]
 
 
 @per_particle
@@ -27,7 +27,7 @@ def monomial_table(xi: np.ndarray, recipe: np.ndarray) -> np.ndarray:
     """P(xi) for every row of xi, one column per row of ``recipe``."""
     out = np.empty((xi.shape[0], recipe.shape[0]))
     for p in prange(xi.shape[0]):
-        monomial_row(xi, 1.0, recipe, out, p, recipe.shape[0])
+        monomial_row(xi, recipe, out, p, recipe.shape[0])
     return out
 
 
@@ -122,7 +122,11 @@ def fitter(m: int):
         for i in range(n):
             largest = max(largest, indptr[i + 1] - indptr[i])
         for chunk in prange((n + CHUNK - 1) // CHUNK):
-            A, work, inv = np.empty((m, m)), np.empty((m, m)), np.empty((m, m))
+            # One block for the three m x m matrices: the compiler then knows that they do
+            # not overlap (separate arrays might), and keeps more of their entries in
+            # registers through the unrolled moments, Cholesky factor and inverse.
+            scratch = np.empty((3, m, m))
+            A, work, inv = scratch[0], scratch[1], scratch[2]
             G = np.empty((m, width))
             P = np.empty((largest, m))  # the cloud's monomials, one row per pair
             xi = np.empty((largest, dim))
@@ -132,17 +136,23 @@ def fitter(m: int):
                 if count + 1 < m:
                     continue
                 for k in range(count):
-                    for d in range(dim):
-                        xi[k, d] = rij[start + k, d]
-                    monomial_row(xi, h, recipe, P, k, m)
-                # Each moment a dot product over the cloud: the sum stays in a register.
+                    for d in range(dim):  # one division per axis, not per monomial
+                        xi[k, d] = rij[start + k, d] / h
+                    monomial_row(xi, recipe, P, k, m)
+                # One pass over the cloud, each moment still summed in pair order: its
+                # m (m + 1) / 2 sums are independent, so their additions overlap, where a
+                # loop per moment would wait on each one.
                 for a in range(m):
                     for b in range(a, m):
-                        total = 0.0
-                        for k in range(count):
-                            total += w[start + k] * P[k, a] * P[k, b]
-                        A[a, b] = total
-                        A[b, a] = total
+                        A[a, b] = 0.0
+                for k in range(count):
+                    for a in range(m):
+                        weighted = w[start + k] * P[k, a]
+                        for b in range(a, m):
+                            A[a, b] += weighted * P[k, b]
+                for a in range(m):
+                    for b in range(a + 1, m):
+                        A[b, a] = A[a, b]
                 A[0, 0] += w0
                 if not conditioned_inverse(A, rcond, work, inv, m):
                     continue
@@ -158,16 +168,21 @@ def fitter(m: int):
                             total += inv[a, b] * targets[b, c]
                         G[a, c] = total
                 for k in range(count):
-                    for c in range(width):
+                    weight = w[start + k]
+                    total = 0.0
+                    for a in range(m):
+                        total += P[k, a] * G[a, 0]
+                    value[start + k] = weight * total
+                    for d in range(dim):
                         total = 0.0
                         for a in range(m):
-                            total += P[k, a] * G[a, c]
-                        if c == 0:
-                            value[start + k] = w[start + k] * total
-                        elif c <= dim:
-                            grad[start + k, c - 1] = w[start + k] * total
-                        else:
-                            lap[start + k] = w[start + k] * total
+                            total += P[k, a] * G[a, d + 1]
+                        grad[start + k, d] = weight * total
+                    if width > dim + 1:
+                        total = 0.0
+                        for a in range(m):
+                            total += P[k, a] * G[a, dim + 1]
+                        lap[start + k] = weight * total
         return valid, value_self, value, grad, lap, inverse
 
     fit.__qualname__ = f"fit_clouds_{m}"
