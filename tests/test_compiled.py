@@ -11,6 +11,7 @@ from lagbench.approximation import APPROXIMATIONS
 from lagbench.cli import main
 from lagbench.compiled import PARALLEL_FROM, set_threads
 from lagbench.compiled.krylov import bicgstab_ilu0
+from lagbench.compiled.sparse import csr_from_triplets
 from lagbench.laplacian import moment_ratio
 from lagbench.neighbors import find_neighbors
 from lagbench.particles import FLUID, ParticleSet
@@ -70,6 +71,25 @@ def test_ilu_bicgstab_does_not_depend_on_the_thread_count(restore_threads):
         results.append((x, iterations))
     np.testing.assert_array_equal(results[0][0], results[1][0])
     assert results[0][1] == results[1][1]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two threads")
+def test_csr_build_does_not_depend_on_the_thread_count(restore_threads):
+    """Rows sorted and their duplicates summed one row per thread: SciPy's arrays on 1 and
+    2 threads, with and without duplicates, on more than PARALLEL_FROM rows."""
+    n = 2 * PARALLEL_FROM
+    rng = np.random.default_rng(11)
+    rows, cols = rng.integers(0, n, 12 * n), rng.integers(0, n, 12 * n)
+    vals = rng.standard_normal(12 * n)
+    unique = np.unique(rows * n + cols, return_index=True)[1]
+    for keep in (unique, np.arange(len(rows))):  # no duplicates, then some
+        scipys = sp.csr_matrix((vals[keep], (rows[keep], cols[keep])), shape=(n, n))
+        for threads in (1, 2):
+            set_threads(threads)
+            ours = csr_from_triplets(rows[keep], cols[keep], vals[keep], n)
+            for name, array in zip(("indptr", "indices", "data"), ours, strict=True):
+                np.testing.assert_array_equal(array, getattr(scipys, name))
 
 
 @pytest.mark.slow

@@ -3,13 +3,25 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+from . import per_particle
+
+
+def csr_from_triplets(rows, cols, vals, n):
+    """The CSR arrays (indptr, indices, data) of the n x n matrix with entries vals at
+    (rows, cols): rows in order, columns sorted in each row, duplicates summed. Entries of
+    equal column keep their triplet order, so their sum does not depend on the sort."""
+    indptr, indices, data = _bucketed(rows, cols, vals, n)
+    length = _sorted_rows(indptr, indices, data)
+    if length.sum() == len(rows):  # no duplicates: nothing to pack
+        return indptr, indices, data
+    return _packed(indptr, indices, data, length)
 
 
 @njit(cache=True)
-def csr_from_triplets(rows, cols, vals, n):
-    """The CSR arrays (indptr, indices, data) of the n x n matrix with entries vals at
-    (rows, cols): rows in order, columns sorted in each row, duplicates summed."""
+def _bucketed(rows, cols, vals, n):
+    """The triplets grouped by row (a counting sort, stable): (indptr, indices, data)."""
     indptr = np.zeros(n + 1, dtype=np.int64)
     for k in range(len(rows)):
         indptr[rows[k] + 1] += 1
@@ -18,16 +30,28 @@ def csr_from_triplets(rows, cols, vals, n):
     slot = indptr[:-1].copy()
     indices = np.empty(len(rows), dtype=np.int64)
     data = np.empty(len(rows))
+    # The triplets come in runs of one row (a stencil row, then the next): the next slot of
+    # the current run stays in a register instead of a store and a load per entry.
+    previous, at = -1, 0
     for k in range(len(rows)):
-        at = slot[rows[k]]
+        if rows[k] != previous:
+            if previous >= 0:
+                slot[previous] = at
+            previous = rows[k]
+            at = slot[previous]
         indices[at], data[at] = cols[k], vals[k]
-        slot[rows[k]] += 1
-    # Insertion sort of each row by column (a dozen entries), summing duplicates; entries
-    # of equal column keep their triplet order, so the sum does not depend on the sort.
-    out = 0
-    start = 0
-    for r in range(n):
-        stop = indptr[r + 1]
+        at += 1
+    return indptr, indices, data
+
+
+@per_particle
+def _sorted_rows(indptr, indices, data):
+    """Each row sorted by column in place (insertion sort: a dozen entries), duplicates
+    summed into its first entries; returns each row's entry count."""
+    n = len(indptr) - 1
+    length = np.empty(n, dtype=np.int64)
+    for r in prange(n):
+        start, stop = indptr[r], indptr[r + 1]
         for k in range(start + 1, stop):
             c, v = indices[k], data[k]
             m = k - 1
@@ -35,16 +59,30 @@ def csr_from_triplets(rows, cols, vals, n):
                 indices[m + 1], data[m + 1] = indices[m], data[m]
                 m -= 1
             indices[m + 1], data[m + 1] = c, v
-        row_start = out
+        out = start
         for k in range(start, stop):
-            if out > row_start and indices[out - 1] == indices[k]:
+            if out > start and indices[out - 1] == indices[k]:
                 data[out - 1] += data[k]
             else:
                 indices[out], data[out] = indices[k], data[k]
                 out += 1
-        start = stop
-        indptr[r + 1] = out
-    return indptr, indices[:out].copy(), data[:out].copy()
+        length[r] = out - start
+    return length
+
+
+@per_particle
+def _packed(indptr, indices, data, length):
+    """The first length[r] entries of every row, packed one row after the other."""
+    n = len(indptr) - 1
+    packed = np.zeros(n + 1, dtype=np.int64)
+    for r in range(n):
+        packed[r + 1] = packed[r] + length[r]
+    out_indices, out_data = np.empty(packed[n], dtype=np.int64), np.empty(packed[n])
+    for r in prange(n):
+        for k in range(length[r]):
+            out_indices[packed[r] + k] = indices[indptr[r] + k]
+            out_data[packed[r] + k] = data[indptr[r] + k]
+    return packed, out_indices, out_data
 
 
 @njit(cache=True)
@@ -107,13 +145,26 @@ def anchored(indptr, indices, data, alpha):
     return keep
 
 
-@njit(cache=True)
 def pressure_matrix(st_row, st_col, st_offdiag, st_diag, laplacian_rows, extra_rows,
                     extra_col_row, extra_col, extra_coef, extra_rhs, source, scale, alpha,
                     extra_scale):
     """CSR arrays, right-hand side and unknowns of K p = b (pressure.assemble): Laplacian
     rows -scale (offdiag, diag) + alpha on the diagonal, wall-model rows extra_scale
     (p_r - sum coef p_col); entries in columns outside the system are dropped."""
+    rows, cols, vals, rhs, unknowns = _pressure_triplets(
+        st_row, st_col, st_offdiag, st_diag, laplacian_rows, extra_rows, extra_col_row,
+        extra_col, extra_coef, extra_rhs, source, scale, alpha, extra_scale,
+    )
+    indptr, indices, data = csr_from_triplets(rows, cols, vals, len(unknowns))
+    return indptr, indices, data, rhs, unknowns
+
+
+@njit(cache=True)
+def _pressure_triplets(st_row, st_col, st_offdiag, st_diag, laplacian_rows, extra_rows,
+                       extra_col_row, extra_col, extra_coef, extra_rhs, source, scale, alpha,
+                       extra_scale):
+    """The entries of :func:`pressure_matrix` as triplets (rows, cols, vals), with the
+    right-hand side and the unknowns."""
     n = len(laplacian_rows)
     in_system = laplacian_rows.copy()
     for r in extra_rows:
@@ -148,5 +199,4 @@ def pressure_matrix(st_row, st_col, st_offdiag, st_diag, laplacian_rows, extra_r
             rows[at], cols[at] = index[extra_col_row[k]], index[extra_col[k]]
             vals[at] = -extra_scale * extra_coef[k]
             at += 1
-    indptr, indices, data = csr_from_triplets(rows[:at], cols[:at], vals[:at], len(unknowns))
-    return indptr, indices, data, rhs, unknowns
+    return rows[:at], cols[:at], vals[:at], rhs, unknowns
