@@ -70,19 +70,32 @@ def _gradient_at(i, indptr, j, position, velocity, fluid, box, radius, rij, mome
     (|det| <= 1e-8 trace^d); by the inverse of the symmetric moment matrix, which passes the
     guard only well conditioned. rij, moment, rhs, inverse: scratch."""
     moment[:, :] = 0.0
-    rhs[:, :] = 0.0  # rhs[k, d] = sum_j w du_k rij_d
+    rhs[:, :] = 0.0
     for k in range(indptr[i], indptr[i + 1]):
         q = j[k]
-        if not fluid[q]:
-            continue
-        dist = _separation(position, i, q, box, rij, dim)
-        w = weight_value(WENDLAND, 0.0, dist, radius)
-        for a in range(dim):
-            wr = w * rij[a]
-            for b in range(a, dim):
-                moment[a, b] += wr * rij[b]
-            for c in range(dim):
-                rhs[c, a] += (velocity[q, c] - velocity[i, c]) * wr
+        if fluid[q]:
+            dist = _separation(position, i, q, box, rij, dim)
+            _add_to_fit(i, q, velocity, rij, dist, radius, moment, rhs, dim)
+    _gradient_from(moment, rhs, inverse, gradient, dim)
+
+
+@njit(cache=True, inline="always")
+def _add_to_fit(i, q, velocity, rij, dist, radius, moment, rhs, dim):
+    """Add neighbour q (rij = x_q - x_i, at distance dist) to the moments of the velocity
+    fit at i: moment[a, b] += w rij_a rij_b, rhs[k, d] += w du_k rij_d."""
+    w = weight_value(WENDLAND, 0.0, dist, radius)
+    for a in range(dim):
+        wr = w * rij[a]
+        for b in range(a, dim):
+            moment[a, b] += wr * rij[b]
+        for c in range(dim):
+            rhs[c, a] += (velocity[q, c] - velocity[i, c]) * wr
+
+
+@njit(cache=True, inline="always")
+def _gradient_from(moment, rhs, inverse, gradient, dim):
+    """The gradient of the fit from its moments (_gradient_at); zero where the moment
+    matrix fails the singularity guard."""
     trace = 0.0
     for a in range(dim):
         trace += moment[a, a]
@@ -133,14 +146,20 @@ def lind_shift(indptr, j, position, velocity, surface, fluid, box, radius, l0, c
             if not fluid[i]:
                 continue
             grad_c[:] = 0.0
+            moment[:, :] = 0.0
+            rhs[:, :] = 0.0
             near = surface[i]
+            # One pass over the pairs for the concentration gradient and the velocity fit.
             for k in range(indptr[i], indptr[i + 1]):
-                dist = _separation(position, i, j[k], box, rij, dim)
-                near = near or surface[j[k]]
+                q = j[k]
+                dist = _separation(position, i, q, box, rij, dim)
+                near = near or surface[q]
                 if dist > 0.0:
                     slope = -weight_slope(WENDLAND, 0.0, dist, radius)  # >= 0
                     for d in range(dim):
                         grad_c[d] += volume_slope * slope * rij[d] / dist
+                if fluid[q]:
+                    _add_to_fit(i, q, velocity, rij, dist, radius, moment, rhs, dim)
             size = 0.0
             for d in range(dim):
                 size += grad_c[d] * grad_c[d]
@@ -160,8 +179,7 @@ def lind_shift(indptr, j, position, velocity, surface, fluid, box, radius, l0, c
             if length > cap:
                 for d in range(dim):
                     delta[i, d] *= cap / length
-            _gradient_at(i, indptr, j, position, velocity, fluid, box, radius, rij, moment,
-                         rhs, inverse, gradient, dim)
+            _gradient_from(moment, rhs, inverse, gradient, dim)
             for c in range(dim):
                 total = 0.0
                 for d in range(dim):
