@@ -168,39 +168,33 @@ def _insertion_sort(values, begin, end):
         values[m + 1] = v
 
 
-@njit(cache=True)
-def _compact(bound_offset, found, scratch):
-    """The neighbour lists packed one after the other: (indptr, j)."""
-    n = len(found)
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    for p in range(n):
-        indptr[p + 1] = indptr[p] + found[p]
-    j = np.empty(indptr[n], dtype=np.int64)
-    for p in range(n):
-        j[indptr[p] : indptr[p + 1]] = scratch[bound_offset[p] : bound_offset[p] + found[p]]
-    return indptr, j
-
-
-@per_particle(dimension_of=2)
-def _pair_geometry(indptr, j, position, box):
-    """i of every pair, rij = x_j - x_i (minimum image) and |rij|."""
+@per_particle(dimension_of=3)
+def _packed_pairs(indptr, bound_offset, scratch, position, box):
+    """The neighbour lists of the scan's scratch packed one after the other (point p's
+    from indptr[p]), with i of every pair, rij = x_j - x_i (minimum image) and |rij|:
+    (j, i, rij, dist)."""
     n, dim = position.shape[0], DIM
     periodic = len(box) > 0
-    i_of = np.empty(len(j), dtype=np.int64)
-    rij = np.empty((len(j), dim))
-    dist = np.empty(len(j))
+    npairs = indptr[n]
+    j = np.empty(npairs, dtype=np.int64)
+    i_of = np.empty(npairs, dtype=np.int64)
+    rij = np.empty((npairs, dim))
+    dist = np.empty(npairs)
     for i in prange(n):
+        source = bound_offset[i] - indptr[i]
         for k in range(indptr[i], indptr[i + 1]):
+            other = scratch[source + k]
+            j[k] = other
             i_of[k] = i
             total = 0.0
             for d in range(dim):
-                delta = position[j[k], d] - position[i, d]
+                delta = position[other, d] - position[i, d]
                 if periodic:
                     delta -= box[d] * np.rint(delta / box[d])
                 rij[k, d] = delta
                 total += delta * delta
             dist[k] = np.sqrt(total)
-    return i_of, rij, dist
+    return j, i_of, rij, dist
 
 
 def neighbour_pairs(position: np.ndarray, radius: float, box: np.ndarray):
@@ -215,8 +209,9 @@ def neighbour_pairs(position: np.ndarray, radius: float, box: np.ndarray):
     np.cumsum(_scan(*args, empty, empty, False), out=bound_offset[1:])
     scratch = np.empty(bound_offset[-1], dtype=np.int64)
     found = _scan(*args, bound_offset, scratch, True)
-    indptr, j = _compact(bound_offset, found, scratch)
-    i, rij, dist = _pair_geometry(indptr, j, position, box)
+    indptr = np.zeros(len(position) + 1, dtype=np.int64)
+    np.cumsum(found, out=indptr[1:])
+    j, i, rij, dist = _packed_pairs(indptr, bound_offset, scratch, position, box)
     return found, indptr, i, j, rij, dist
 
 
