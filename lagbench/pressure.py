@@ -216,6 +216,7 @@ def assemble(
         source, scale, alpha, 2 * scale / l0**2,
     )
     matrix = sp.csr_matrix((data, indices, indptr), shape=(len(unknowns), len(unknowns)))
+    matrix.has_sorted_indices = True  # csr_from_triplets sorts them: spare SciPy the scan
     system = PressureSystem(matrix, rhs, unknowns)
     if not zero_mean:
         system = _without_floating_islands(system, alpha)
