@@ -41,7 +41,7 @@ from .errors import FailureReason, SimulationFailure, UnsupportedConfiguration
 from .kept_hierarchy import KeptHierarchy, unknown_ids
 from .laplacian import pressure_stencil
 from .neighbors import find_neighbors, wrap
-from .particles import FLUID, ParticleSet, rows_where
+from .particles import FLUID, ParticleSet, largest_norm, rows_where
 from .pressure import assemble
 from .result import STAGES, StepRecord
 from .scenes.base import Setup
@@ -396,14 +396,3 @@ def _keep(record: StepRecord, records: list[StepRecord], on_step) -> None:
     if on_step:
         on_step(record)
 
-
-def largest_norm(vectors: np.ndarray) -> float:
-    """max_i |v_i| over the rows of ``vectors`` (0 for none): the squares summed axis by
-    axis, the bits of ``np.sqrt((v**2).sum(axis=1)).max()`` at a seventh of its cost (a
-    reduction along a short axis is slow in NumPy)."""
-    if len(vectors) == 0:
-        return 0.0
-    total = vectors[:, 0] ** 2
-    for axis in range(1, vectors.shape[1]):
-        total += vectors[:, axis] ** 2
-    return float(np.sqrt(total.max()))

@@ -1,6 +1,5 @@
 """Output times do not change the physics: snapshots and t_end are interpolated between
-the steps around them, never reached by a shortened step (stepper.run_steps); and the
-largest norm the step reads is NumPy's to the bit."""
+the steps around them, never reached by a shortened step (stepper.run_steps)."""
 
 from __future__ import annotations
 
@@ -11,7 +10,7 @@ import pytest
 from lagbench.config import build_config
 from lagbench.particles import FLUID, ParticleSet
 from lagbench.simulation import build_stepper, simulate
-from lagbench.stepper import interpolate, largest_norm
+from lagbench.stepper import interpolate
 
 
 def run(overrides, snapshots=True):
@@ -77,13 +76,3 @@ def test_seed_dam_break_with_and_without_figure2_times():
             k = int(np.searchsorted(t, output)) - 1  # jumps[k]: the step reaching the output
             around = np.r_[jumps[max(0, k - 20):k], jumps[k + 1:k + 21]]
             assert jumps[k] <= 2 * around.max() + 1e-9, (column, output)
-
-
-@pytest.mark.parametrize("shape", [(0, 2), (1, 2), (997, 2), (501, 3)])
-def test_largest_norm_is_numpys_to_the_bit(shape):
-    # The Courant step, the collision search's shift and the step record read it.
-    vectors = np.random.default_rng(shape[0]).standard_normal(shape) * 10.0 ** np.arange(
-        shape[1]
-    )
-    expected = np.sqrt((vectors**2).sum(axis=1)).max() if len(vectors) else 0.0
-    assert largest_norm(vectors) == expected

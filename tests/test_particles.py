@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from lagbench.particles import rows_where
+from lagbench.particles import largest_norm, rows_where
 
 
 def test_rows_where_is_a_slice_for_one_run_and_the_mask_otherwise():
@@ -22,3 +23,14 @@ def test_rows_where_is_a_slice_for_one_run_and_the_mask_otherwise():
     b[rows_where(run)] += 1.0
     c[run] += 1.0
     np.testing.assert_array_equal(b, c)
+
+
+@pytest.mark.parametrize("shape", [(0, 2), (1, 2), (997, 2), (501, 3)])
+def test_largest_norm_is_numpys_to_the_bit(shape):
+    # The Courant step, the collision search's shift, the step record and the tank's drift
+    # read it.
+    vectors = np.random.default_rng(shape[0]).standard_normal(shape) * 10.0 ** np.arange(
+        shape[1]
+    )
+    expected = np.sqrt((vectors**2).sum(axis=1)).max() if len(vectors) else 0.0
+    assert largest_norm(vectors) == expected

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..particles import largest_norm
 from ..sensors import parse_sensors
 from .base import SCENES, Setup
 from .dam_break import FIGURE2_TIMES, SEED_SENSORS, DamBreak
@@ -82,7 +83,7 @@ class HydrostaticTank:
                 _, intercept = np.polyfit(y[band] - geom.floor, p[band], 1)
             # Followed by origin: a particle over a side wall is taken out of the set.
             moved = particles.position[fluid] - start[particles.origin[fluid]]
-            drift = np.sqrt((moved**2).sum(axis=1)).max()
+            drift = largest_norm(moved)
             return {"bottom_pressure": float(intercept), "max_drift_l0": float(drift / l0)}
 
         def metrics(series, particles):
