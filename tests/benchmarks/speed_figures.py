@@ -16,6 +16,9 @@ range over the rounds. Measures:
 - ``startup``: this tree's first step in a new process with an empty compilation cache
   (cold) and with the cache it has just written (warm);
 - ``l0_4``: the dam break at l0/4 (12,800 fluid particles) to t = 1 s, once each;
+- ``numpy_first``: the dam break at l0/4 to t = 0.1 s on 2 threads in a script that
+  imports NumPy before lagbench, with no BLAS thread variable set (NumPy loads OpenBLAS
+  with a thread per core);
 - ``solve``: the pressure solve (solver ``auto``) of steps 3-8 from rest, median, at
   14,738, 22,418 and 84,818 particles (dam break) and 56,675 (dam_break_pressure at
   H/160), one thread. From rest the step is dt_max, not the Courant step, which makes
@@ -107,8 +110,12 @@ ONE_BLAS_THREAD = dict.fromkeys(("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL
 """Both trees run their BLAS on one thread: the threads measured are the compiled loops'."""
 
 
-def child(tree: Path, code: str, env: dict | None = None) -> dict:
+def child(tree: Path, code: str, env: dict | None = None, blas_as_loaded=False) -> dict:
+    """The JSON the code prints last, run on ``tree``; ``blas_as_loaded``: without the
+    BLAS thread variables (BLAS takes its own default)."""
     environment = dict(os.environ, PYTHONPATH=str(tree), **ONE_BLAS_THREAD, **(env or {}))
+    if blas_as_loaded:
+        environment = {k: v for k, v in environment.items() if k not in ONE_BLAS_THREAD}
     result = subprocess.run([sys.executable, "-c", code], env=environment, cwd=tree,
                             capture_output=True, text=True, check=True)
     return json.loads(result.stdout.strip().splitlines()[-1])
@@ -193,6 +200,10 @@ def main() -> None:
         alternate("dam break at l0/4 to 1 s, time loop",
                   lambda t: child(t, loop_code({"l0": SEED_L0 / 4}))["loop"], "s", rounds=1,
                   digits=0)
+    if "numpy_first" in only:
+        code = "import numpy\n" + loop_code({"l0": SEED_L0 / 4, "t_end": 0.1}, threads=2)
+        alternate("dam break at l0/4 to 0.1 s, 2 threads, NumPy imported first",
+                  lambda t: child(t, code, blas_as_loaded=True)["loop"], "s")
     width = max(len(r[0]) for r in rows)
     print(f"\n{'measure':<{width}}  {'baseline':>14}  {'this tree':>14}")
     for name, base, new in rows:
