@@ -210,3 +210,20 @@ def test_a_failed_finest_case_counts_up_to_its_failure(tmp_path):
     from lagbench.study.refinement import verdicts
     text = verdicts(result)
     assert "with a case that failed (l0 = 0.001825: pressure_blowup at t = 0.4 s)" in text
+
+
+def test_series_are_named_by_what_differs_between_the_refined_ones():
+    """One factor at a time (the seed study's design): the l0 sweep's two series are named
+    by their approximation alone, not by the beta another sweep varies at one l0."""
+    from lagbench.study.refinement import series_of
+
+    rows = [{"scene": "dam_break", "approximation": a, "beta": 0.95, "l0": l0,
+             "status": "ok"} for a in ("kernel", "mls2") for l0 in (0.0073, 0.00365, 0.001825)]
+    rows += [{"scene": "dam_break", "approximation": "kernel", "beta": b, "l0": 0.0073,
+              "status": "ok"} for b in (0.90, 0.97)]
+    series = series_of(pd.DataFrame(rows))
+    refined = [label for _, label, group in series if len(group) == 3]
+    assert refined == ["approximation=kernel", "approximation=mls2"]
+    # A case at one resolution is named by all that differs among the scene's cases.
+    assert [label for _, label, group in series if len(group) == 1] == [
+        "approximation=kernel, beta=0.9", "approximation=kernel, beta=0.97"]

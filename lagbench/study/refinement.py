@@ -110,19 +110,32 @@ def _experiment_value(q: Quantity, table: pd.DataFrame) -> float:
 
 
 def series_of(table: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
-    """(scene, label, rows) per series of finished cases, rows coarse to fine."""
+    """(scene, label, rows) per series of finished cases, rows coarse to fine.
+
+    A refined series (of more than one resolution) is named by the parameters in which the
+    scene's refined series differ, any other by those in which all its cases differ: in a
+    study of one factor at a time, the sweep over l0 is told apart by its own factor, not by
+    every factor that some other sweep varies."""
     columns = list(table.columns)
     parameters = columns[columns.index("scene") + 1: columns.index("status")]
     fixed = [k for k in parameters if k not in RESOLUTION_KEYS]
     out = []
     for scene, rows in table.groupby("scene", sort=False):
-        varying = [k for k in fixed if rows[k].astype(str).nunique() > 1]
-        for _, group in rows.groupby([rows[k].astype(str) for k in fixed] or
-                                       [np.zeros(len(rows))], sort=False):
+        groups = [group for _, group in rows.groupby(
+            [rows[k].astype(str) for k in fixed] or [np.zeros(len(rows))], sort=False)]
+        refined = [group for group in groups if group["l0"].nunique() > 1]
+        varying = _varying(fixed, rows)
+        varying_refined = _varying(fixed, pd.concat(refined)) if refined else varying
+        for group in groups:
             first = group.iloc[0]
-            label = ", ".join(f"{k}={first[k]}" for k in varying) or "default"
+            named = varying_refined if group["l0"].nunique() > 1 else varying
+            label = ", ".join(f"{k}={first[k]}" for k in named) or "default"
             out.append((scene, label, group.sort_values("l0", ascending=False)))
     return out
+
+
+def _varying(parameters: list[str], rows: pd.DataFrame) -> list[str]:
+    return [k for k in parameters if rows[k].astype(str).nunique() > 1]
 
 
 NO_SERIES = ("not_run", "error", "unsupported")
