@@ -144,6 +144,10 @@ class DirectSolver:
         return _checked(matrix, x, rhs, 1, self.tol, "direct solve")
 
 
+HIERARCHY_SEED = 0
+"""Seed of the random start vectors an AMG setup draws (AMGSolver.build)."""
+
+
 @SOLVERS.register("amg")
 @dataclass(frozen=True)
 class AMGSolver:
@@ -207,9 +211,21 @@ class AMGSolver:
     def build(self, matrix: sp.csr_matrix):
         import pyamg  # here: most runs never build a hierarchy, and it slows start-up
 
-        if self.method == "ruge_stuben":
-            return pyamg.ruge_stuben_solver(matrix)
-        return pyamg.smoothed_aggregation_solver(matrix)
+        # Smoothed aggregation estimates the spectral radius of D^-1 A for its prolongation
+        # smoother from a start vector drawn from NumPy's global generator (pyamg's
+        # jacobi_prolongation_smoother says so): unseeded, every run built another
+        # hierarchy, and the same case solved to other round-off from run to run. A fixed
+        # seed makes the hierarchy a function of the matrix; the caller's draws go on from
+        # where they were.
+        # pyamg draws from the legacy global generator: that one must be seeded.
+        state = np.random.get_state()  # noqa: NPY002
+        np.random.seed(HIERARCHY_SEED)  # noqa: NPY002
+        try:
+            if self.method == "ruge_stuben":
+                return pyamg.ruge_stuben_solver(matrix)
+            return pyamg.smoothed_aggregation_solver(matrix)
+        finally:
+            np.random.set_state(state)  # noqa: NPY002
 
     def solve(
         self, matrix: sp.csr_matrix, rhs: np.ndarray, x0: np.ndarray | None = None,

@@ -195,6 +195,24 @@ def test_solvers_agree(poisson):
         assert error < 1e-6, solver
 
 
+def test_amg_solves_the_same_system_to_the_same_bits_whatever_the_global_generator():
+    """Smoothed aggregation draws a random start vector for its spectral-radius estimate;
+    the hierarchy is built from a fixed seed, so two solves agree bit for bit after any
+    other use of NumPy's global generator, and the caller's draws are not disturbed."""
+    system = poisson_system("kernel")
+    solver = AMGSolver(method="smoothed_aggregation", krylov="cg")
+    solutions = []
+    for seed in (1, 2):
+        np.random.seed(seed)  # noqa: NPY002
+        solutions.append(solver.solve(system.matrix, system.rhs)[0])
+        np.random.seed(seed)  # noqa: NPY002
+        expected = np.random.rand()  # noqa: NPY002
+        np.random.seed(seed)  # noqa: NPY002
+        solver.build(system.matrix)
+        assert np.random.rand() == expected  # noqa: NPY002 (as if no hierarchy had been built)
+    assert np.array_equal(solutions[0], solutions[1])
+
+
 def test_first_guess_saves_iterations(poisson):
     """Started from the solution perturbed by 1 %, as the previous step's pressure is a
     guess of the next one, BiCGStab reaches the same tolerance in fewer iterations."""
