@@ -212,12 +212,11 @@ class AMGSolver:
         import pyamg  # here: most runs never build a hierarchy, and it slows start-up
 
         # Smoothed aggregation estimates the spectral radius of D^-1 A for its prolongation
-        # smoother from a start vector drawn from NumPy's global generator (pyamg's
+        # smoother from a start vector drawn from NumPy's legacy global generator (pyamg's
         # jacobi_prolongation_smoother says so): unseeded, every run built another
-        # hierarchy, and the same case solved to other round-off from run to run. A fixed
-        # seed makes the hierarchy a function of the matrix; the caller's draws go on from
-        # where they were.
-        # pyamg draws from the legacy global generator: that one must be seeded.
+        # hierarchy, and the same case solved to other round-off from run to run. Seeding
+        # that generator makes the hierarchy a function of the matrix; the caller's draws
+        # go on from where they were.
         state = np.random.get_state()  # noqa: NPY002
         np.random.seed(HIERARCHY_SEED)  # noqa: NPY002
         try:
