@@ -110,9 +110,10 @@ def build_parser() -> argparse.ArgumentParser:
                             help="go on from the checkpoint of an interrupted run in DIR")
     run_parser.add_argument("--quiet", action="store_true",
                             help="no progress line (it is shown only on a terminal anyway)")
-    run_parser.add_argument("--threads", type=int, metavar="N", default=default_threads(),
-                            help="threads of the compiled loops (default: the cores, "
-                            f"{default_threads()} here); results do not depend on it")
+    run_parser.add_argument("--threads", type=int, metavar="N", default=None,
+                            help="threads of the compiled loops (default: the cores no "
+                            "other process is using as the run starts, at least 1); "
+                            "results do not depend on it")
     run_parser.set_defaults(handler=_run)
 
     _add_study_parsers(commands)
@@ -268,9 +269,9 @@ def parse_sets(items: list[str]) -> dict[str, str]:
 
 
 def _run(args: argparse.Namespace) -> int:
-    if args.threads < 1:
+    if args.threads is not None and args.threads < 1:
         raise ConfigError(f"--threads must be a whole number >= 1, got {args.threads}")
-    set_threads(args.threads)
+    threads = set_threads(default_threads() if args.threads is None else args.threads)
     method = {} if args.method is None else {"method": args.method}
     config = build_config(args.scene, {**method, **parse_sets(args.sets)})
     out = args.out if args.out is not None else Path("runs") / args.scene
@@ -282,11 +283,11 @@ def _run(args: argparse.Namespace) -> int:
     progress = not args.quiet and sys.stderr.isatty()
     result = run(config, out, progress=progress, overwrite=args.force, resume=args.resume,
                  memory_guard=not args.force)
-    print(run_line(result, out))
+    print(run_line(result, out, threads))
     return EXIT_OK if result.ok else EXIT_FAILED
 
 
-def run_line(result: RunResult, out: Path) -> str:
+def run_line(result: RunResult, out: Path, threads: int = 1) -> str:
     """The one line printed at the end of a run."""
     metrics = ", ".join(
         f"{k} = {v:.4g}" for k, v in result.metrics.items()
@@ -294,7 +295,8 @@ def run_line(result: RunResult, out: Path) -> str:
     )
     parts = [
         result.status,
-        f"{result.steps} steps to t = {result.t_reached:.4g} s in {result.wall_time_s:.1f} s",
+        f"{result.steps} steps to t = {result.t_reached:.4g} s in {result.wall_time_s:.1f} s"
+        f" on {threads} thread{'s' if threads > 1 else ''}",
     ]
     if metrics:
         parts.append(metrics)

@@ -115,3 +115,28 @@ def test_threads_option_refuses_zero(capsys, tmp_path):
     err = capsys.readouterr().err
     assert "--threads" in err and ">= 1" in err
     assert not (tmp_path / "x").exists()
+
+
+def test_default_threads_are_the_cores_other_processes_leave_idle(monkeypatch):
+    import os
+
+    from lagbench.compiled import default_threads
+
+    monkeypatch.setattr(os, "cpu_count", lambda: 4)
+    assert [default_threads(busy) for busy in (0.0, 0.4, 1.0, 2.6, 4.0, 7.5)] == [
+        4, 4, 3, 1, 1, 1]
+
+
+def test_busy_cores_from_the_kernels_cpu_time(tmp_path, monkeypatch):
+    import os
+
+    from lagbench.compiled import busy_cores, busy_fraction
+
+    # user nice system idle iowait irq softirq steal: 30 of 100 ticks idle, 10 in I/O wait.
+    assert busy_fraction([0] * 8, [40, 0, 15, 30, 10, 3, 2, 0]) == pytest.approx(0.6)
+    assert busy_fraction([5] * 8, [5] * 8) == 0.0  # no tick between the readings
+    stat = tmp_path / "stat"
+    stat.write_text("cpu  100 0 50 800 50 0 0 0 0 0\ncpu0 50 0 25 400 25 0 0 0 0 0\n")
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    assert busy_cores(0.0, str(stat)) == 0.0  # the same counters twice
+    assert busy_cores(0.0, str(tmp_path / "missing")) == 0.0  # no /proc: none busy

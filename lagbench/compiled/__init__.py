@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import functools
 import os
+import time
 import types
 
 import numba
@@ -40,9 +41,45 @@ def set_threads(count: int | None) -> int:
     return count
 
 
-def default_threads() -> int:
-    """The cores of this machine (what ``lagbench run --threads`` uses by default)."""
-    return os.cpu_count() or 1
+def default_threads(busy: float | None = None) -> int:
+    """The cores that other processes leave idle, at least one: what ``lagbench run
+    --threads`` uses by default. ``busy``: the cores in use (None: measured now, see
+    :func:`busy_cores`).
+
+    A parallel loop waits for its last thread, and a thread that shares its core with
+    another process waits for the scheduler: with a two-worker study holding both cores,
+    the seed dam break took 32-34 s on two threads and 18 s on one."""
+    cores = os.cpu_count() or 1
+    busy = busy_cores() if busy is None else busy
+    return max(1, min(cores, cores - round(busy)))
+
+
+def busy_cores(interval: float = 0.1, stat: str = "/proc/stat") -> float:
+    """The cores that were busy over the next ``interval`` seconds, from the kernel's
+    counters of CPU time (Linux); 0 where there are none to read. This process sleeps
+    meanwhile, so the time counted is other processes'."""
+    try:
+        before = _cpu_times(stat)
+        time.sleep(interval)
+        after = _cpu_times(stat)
+    except (OSError, ValueError, IndexError):
+        return 0.0
+    return busy_fraction(before, after) * (os.cpu_count() or 1)
+
+
+def _cpu_times(stat: str) -> list[int]:
+    """The machine's CPU time so far, in clock ticks: user, nice, system, idle, iowait, irq,
+    softirq, steal (the first line of /proc/stat; guest time is within user)."""
+    with open(stat) as lines:
+        return [int(field) for field in lines.readline().split()[1:9]]
+
+
+def busy_fraction(before: list[int], after: list[int]) -> float:
+    """The share of CPU time between two readings of :func:`_cpu_times` that was neither
+    idle nor waiting for I/O."""
+    spent = [b - a for a, b in zip(before, after, strict=True)]
+    total = sum(spent)
+    return 0.0 if total <= 0 else 1.0 - (spent[3] + spent[4]) / total
 
 
 PARALLEL_FROM = 4096
