@@ -29,7 +29,7 @@ def limit_loaded_blas() -> bool:
     """One thread for every BLAS library this process has loaded already; False when there
     was none to limit (NumPy not imported yet: it will read the variables) or the user set
     a thread variable."""
-    if _USER_SET or not ({"numpy", "scipy"} & sys.modules.keys()):
+    if _USER_SET or "numpy" not in sys.modules:  # SciPy loads NumPy first
         return False
     from threadpoolctl import threadpool_limits
 

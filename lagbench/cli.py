@@ -287,8 +287,8 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_OK if result.ok else EXIT_FAILED
 
 
-def run_line(result: RunResult, out: Path, threads: int = 1) -> str:
-    """The one line printed at the end of a run."""
+def run_line(result: RunResult, out: Path, threads: int) -> str:
+    """The one line printed at the end of a run, which ran on ``threads`` threads."""
     metrics = ", ".join(
         f"{k} = {v:.4g}" for k, v in result.metrics.items()
         if isinstance(v, int | float) and math.isfinite(v)

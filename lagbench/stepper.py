@@ -395,4 +395,3 @@ def _keep(record: StepRecord, records: list[StepRecord], on_step) -> None:
     records.append(record)
     if on_step:
         on_step(record)
-
