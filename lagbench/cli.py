@@ -227,7 +227,7 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _rescore(args: argparse.Namespace) -> int:
-    from .rescore import rescore
+    from .study.rescore import rescore
 
     done, skipped = rescore(args.dir)
     tail = f" ({len(skipped)} without time steps left as they were)" if skipped else ""
@@ -354,7 +354,7 @@ def _list(args: argparse.Namespace) -> int:
 
     lines += ["", "Strategies (--set FAMILY=NAME, FAMILY=NAME:KEY=VALUE,... or FAMILY.KEY=VALUE):"]
     for family, registry in STRATEGY_FAMILIES.items():
-        lines.append(f"  {family}")
+        lines.append(f"  {family}  ({registry.protocol.__module__})")
         names = registry.names()
         name_width = max(map(len, names))
         for name in names:

@@ -14,22 +14,22 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any, get_type_hints
 
-from .approximation import APPROXIMATIONS, QuadraticLeastSquares
-from .approximation.base import Approximation
 from .errors import ConfigError, UnsupportedConfiguration
-from .free_surface import FREE_SURFACE, BetaNumberDensity, FreeSurface
-from .gradient import GRADIENTS, Gradient, MPSGradient
-from .laplacian import LAPLACIANS, Laplacian, PointCollocation
-from .linsolve import SOLVERS, AutoSolver, Solver
 from .methods import DEFAULT_METHOD, method_named
-from .pressure import PRESSURE_EQUATIONS, AlphaCompressible, PressureEquation
-from .pressure_mach import AlphaFromMach  # noqa: F401  (registers alpha_mach)
 from .registry import coerce_value, parse_spec_string, spec_of
 from .scenes import SCENES
-from .shifting import SHIFTING, NoShifting, Shifting
-from .source import SOURCES, DensitySource, Source
-from .walls import WALL_MODELS, MPSWalls, WallModel
-from .weights import WEIGHTS, MPSWeight, Weight
+from .strategies.approximation import APPROXIMATIONS, QuadraticLeastSquares
+from .strategies.approximation.base import Approximation
+from .strategies.free_surface import FREE_SURFACE, BetaNumberDensity, FreeSurface
+from .strategies.gradient import GRADIENTS, Gradient, MPSGradient
+from .strategies.laplacian import LAPLACIANS, Laplacian, PointCollocation
+from .strategies.pressure.equations import PRESSURE_EQUATIONS, AlphaCompressible, PressureEquation
+from .strategies.pressure.mach import AlphaFromMach  # noqa: F401  (registers alpha_mach)
+from .strategies.shifting import SHIFTING, NoShifting, Shifting
+from .strategies.solver.solvers import SOLVERS, AutoSolver, Solver
+from .strategies.source import SOURCES, DensitySource, Source
+from .strategies.walls import WALL_MODELS, MPSWalls, WallModel
+from .strategies.weights import WEIGHTS, MPSWeight, Weight
 
 STRATEGY_FAMILIES = {
     "approximation": APPROXIMATIONS,

@@ -1,7 +1,7 @@
 """What the strategies of one step share: the step's clouds, its Laplacian rows and caches.
 
 The stepper builds one :class:`StepContext` per step, after the neighbour search at r*, and
-hands it to :func:`lagbench.laplacian.pressure_stencil`, to the source term and to the
+hands it to :func:`lagbench.strategies.laplacian.pressure_stencil`, to the source term and to the
 pressure gradient. Operators that more than one of them needs (the MPS kernel operators
 of the Laplacian's fallback rows and of the MPS gradient) are built on first use and kept
 in the context, keyed by the strategy that builds them, so each is built at most once per
@@ -20,7 +20,7 @@ import numpy as np
 from .neighbors import NeighborList
 
 if TYPE_CHECKING:
-    from .approximation.operators import Operators
+    from .strategies.approximation.operators import Operators
 
 
 @dataclass

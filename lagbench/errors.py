@@ -63,7 +63,7 @@ def failure_table() -> str:
 
 class TooLarge(UnsupportedConfiguration):
     """A configuration whose particles would not fit in the machine's memory
-    (lagbench.memory): ``lagbench run`` refuses it unless ``--force``; a study records it as
+    (lagbench.runtime.memory): ``lagbench run`` refuses it unless ``--force``; a study records it as
     its case's failure (``failed: unsupported: ... would make N particles ...``)."""
 
 

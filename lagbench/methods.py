@@ -26,8 +26,8 @@ The presets, each the reading of its sources written out in full (every key of
 ``at_rest``
     ``paper_remedied`` with five changes that keep the hydrostatic column at rest and still
     run the seed dam break: the mixed source of Tanaka & Masunaga (2010) in rate form with
-    gamma = 0.05 (source.py), the least-squares gradient, wall pressures extrapolated from
-    the fluid with a hydrostatic correction (Adami et al. 2012), no clipping, and
+    gamma = 0.05 (strategies/source.py), the least-squares gradient, wall pressures
+    extrapolated from the fluid with a hydrostatic correction (Adami et al. 2012), no clipping, and
     collisions from 0.9 l0 (the least-squares gradient has no pairwise repulsion).
 ``at_rest_moment``
     ``at_rest`` with the kernel rows chosen by the cloud's moment matrix
@@ -37,16 +37,16 @@ The presets, each the reading of its sources written out in full (every key of
     gets the kernel row.
 ``at_rest_shifted``
     ``at_rest`` with the Fickian particle shifting of Lind et al. (2012) and its
-    free-surface correction (shifting.py).
+    free-surface correction (strategies/shifting.py).
 ``at_rest_moment_shifted``
     ``at_rest`` with both: the moment-matrix kernel rows and the shifting.
 ``at_rest_ecs``
     ``at_rest_moment_shifted`` with the error-compensating source of Khayyer & Gotoh
     (2011) in place of the mixed source: the volume error enters with the weight
-    |dt div u*| the step measures, not a constant gamma (source.py).
+    |dt div u*| the step measures, not a constant gamma (strategies/source.py).
 ``at_rest_mach``
     ``at_rest_moment_shifted`` with alpha from a Mach number of 0.1 of the scene's speed
-    scale (Monaghan 1994; pressure_mach.py) instead of the seed's fixed 1e-6 1/Pa, which
+    scale (Monaghan 1994; strategies/pressure/mach.py) instead of the seed's fixed 1e-6 1/Pa, which
     is a sound speed of 31.6 m/s: 1.75e-6 1/Pa on the seed tank, 1e-9 1/Pa on the drop.
 ``at_rest_mach_ecs``
     ``at_rest_mach`` with the error-compensating source.

@@ -20,12 +20,12 @@ import pandas as pd
 from . import checkpoint
 from .config import RunConfig
 from .errors import ConfigError, FailureReason, SimulationFailure
-from .memory import check_memory
 from .output import RunFolder, Snapshot, records_to_frame
 from .output.folder import OutputExistsError
 from .output.progress import ProgressLine
 from .particles import FLUID, ParticleSet
 from .result import RunResult, StepRecord
+from .runtime.memory import check_memory
 from .scenes.base import Setup
 from .stepper import STAGES, StageTimer, Stepper, run_steps
 
@@ -43,7 +43,7 @@ def build_stepper(config: RunConfig, memory_guard: bool = True) -> Stepper:
     A static scene (its Setup has a ``solve``) gets a Stepper too, with ``static`` true:
     :func:`simulate` solves it once and never steps it. Raises ConfigError when the scene
     cannot be built with these parameters, and TooLarge before building particles the
-    machine's memory cannot hold, unless not ``memory_guard`` (see lagbench.memory).
+    machine's memory cannot hold, unless not ``memory_guard`` (see lagbench.runtime.memory).
     """
     scene = config.scene_object()
     if memory_guard:

@@ -34,19 +34,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .approximation import Calibration
-from .collision import collide, collision_candidates
 from .context import StepContext
 from .errors import FailureReason, SimulationFailure, UnsupportedConfiguration
-from .kept_hierarchy import KeptHierarchy, unknown_ids
-from .laplacian import pressure_stencil
 from .neighbors import find_neighbors, wrap
 from .particles import FLUID, ParticleSet, largest_norm, rows_where
-from .pressure import assemble
 from .result import STAGES, StepRecord
 from .scenes.base import Setup
-from .source import Source
-from .volumes import number_density
+from .strategies.approximation import Calibration
+from .strategies.collisions import collide, collision_candidates
+from .strategies.density_weight import number_density
+from .strategies.laplacian import pressure_stencil
+from .strategies.pressure.equations import assemble
+from .strategies.solver.kept_hierarchy import KeptHierarchy, unknown_ids
+from .strategies.source import Source
 
 PARTICLE_ARRAYS = ("position", "velocity", "kind", "layer", "pressure", "origin")
 """The ParticleSet fields, in its constructor's order."""

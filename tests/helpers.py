@@ -32,9 +32,9 @@ def interior_mask(points, margin):
 def beta_surface(pairs, weight, beta=0.95, l0=L0, **params):
     """The ``beta`` free-surface detector on a neighbour list, n0 from the lattice calibration
     of ``weight``: the one place the tests call ``detect``."""
-    from lagbench.approximation import Calibration
-    from lagbench.free_surface import BetaNumberDensity
-    from lagbench.volumes import number_density
+    from lagbench.strategies.approximation import Calibration
+    from lagbench.strategies.density_weight import number_density
+    from lagbench.strategies.free_surface import BetaNumberDensity
 
     calib = Calibration.of_lattice(pairs.rij.shape[1], l0, pairs.radius, weight)
     return BetaNumberDensity(beta=beta, **params).detect(
@@ -44,9 +44,9 @@ def beta_surface(pairs, weight, beta=0.95, l0=L0, **params):
 
 def step_context(pairs, l0=L0, dt=0.0):
     """A StepContext on ``pairs`` (all rows used), its lattice count from the MPS weight."""
-    from lagbench.approximation import Calibration
     from lagbench.context import StepContext
-    from lagbench.weights import WEIGHTS
+    from lagbench.strategies.approximation import Calibration
+    from lagbench.strategies.weights import WEIGHTS
 
     calib = Calibration.of_lattice(pairs.rij.shape[1], l0, pairs.radius, WEIGHTS.resolve("mps"))
     return StepContext(pairs, l0, calib.neighbours, dt=dt)

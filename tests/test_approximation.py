@@ -13,11 +13,11 @@ import pytest
 from hypothesis import given
 from scipy.spatial.transform import Rotation
 
-from lagbench.approximation import APPROXIMATIONS, Calibration
-from lagbench.approximation.mls import exponents, least_squares_operators
 from lagbench.neighbors import find_neighbors
-from lagbench.volumes import number_density
-from lagbench.weights import WEIGHTS
+from lagbench.strategies.approximation import APPROXIMATIONS, Calibration
+from lagbench.strategies.approximation.mls import exponents, least_squares_operators
+from lagbench.strategies.density_weight import number_density
+from lagbench.strategies.weights import WEIGHTS
 
 from .clouds import lattice_parameters
 from .helpers import L0, RADIUS, interior_mask, jittered_lattice

@@ -1,5 +1,5 @@
 """lagbench's BLAS runs one thread, whether a script imports NumPy before lagbench or not,
-and a thread count the user set is kept (lagbench/blas_threads.py)."""
+and a thread count the user set is kept (lagbench/runtime/blas_threads.py)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from lagbench.blas_threads import BLAS_THREAD_VARIABLES
+from lagbench.runtime.blas_threads import BLAS_THREAD_VARIABLES
 
 NUMPY_FIRST = """
 import json

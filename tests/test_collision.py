@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lagbench.collision import collide, collision_candidates
 from lagbench.neighbors import find_neighbors
 from lagbench.particles import FLUID, WALL, ParticleSet
+from lagbench.strategies.collisions import collide, collision_candidates
 
 
 def _particles(seed: int) -> ParticleSet:

@@ -7,15 +7,15 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from lagbench.approximation import APPROXIMATIONS
 from lagbench.cli import main
 from lagbench.compiled import PARALLEL_FROM, set_threads
 from lagbench.compiled.krylov import bicgstab_ilu0
 from lagbench.compiled.sparse import csr_from_triplets
-from lagbench.laplacian import moment_ratio
 from lagbench.neighbors import find_neighbors
 from lagbench.particles import FLUID, ParticleSet
-from lagbench.shifting import SHIFTING
+from lagbench.strategies.approximation import APPROXIMATIONS
+from lagbench.strategies.laplacian import moment_ratio
+from lagbench.strategies.shifting import SHIFTING
 from tests.helpers import jittered_lattice
 
 L0 = 0.01

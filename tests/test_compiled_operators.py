@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from lagbench.compiled.moments import smallest_eigenvalue
-from lagbench.laplacian import moment_ratio
 from lagbench.neighbors import find_neighbors
-from lagbench.shifting import velocity_gradient
+from lagbench.strategies.laplacian import moment_ratio
+from lagbench.strategies.shifting import velocity_gradient
 
 from .helpers import L0, RADIUS, interior_mask, jittered_lattice
 

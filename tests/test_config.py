@@ -8,12 +8,12 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from lagbench.approximation import APPROXIMATIONS, KernelMPS
 from lagbench.config import STRATEGY_FAMILIES, RunConfig, accepted_keys, build_config
 from lagbench.errors import ConfigError
 from lagbench.particles import DUMMY, FLUID, WALL
-from lagbench.pressure import PRESSURE_EQUATIONS
-from lagbench.weights import MPSWeight, TruncatedGaussianWeight, WendlandWeight
+from lagbench.strategies.approximation import APPROXIMATIONS, KernelMPS
+from lagbench.strategies.pressure.equations import PRESSURE_EQUATIONS
+from lagbench.strategies.weights import MPSWeight, TruncatedGaussianWeight, WendlandWeight
 
 
 @pytest.fixture(scope="module")

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from lagbench.config import build_config
+from lagbench.data.reference import buchner_p1
 from lagbench.errors import ConfigError
-from lagbench.reference import buchner_p1
 from lagbench.scenes.dam_break_pressure import curve_metrics, pressure_metrics
 from lagbench.simulation import build_stepper, simulate
 

@@ -7,9 +7,9 @@ import pytest
 
 from lagbench.config import build_config
 from lagbench.errors import ConfigError
-from lagbench.free_surface import FREE_SURFACE, BetaNumberDensity
 from lagbench.neighbors import find_neighbors
-from lagbench.weights import WEIGHTS
+from lagbench.strategies.free_surface import FREE_SURFACE, BetaNumberDensity
+from lagbench.strategies.weights import WEIGHTS
 
 from .helpers import L0, RADIUS, beta_surface, jittered_lattice
 
@@ -111,8 +111,8 @@ def test_min_neighbours_outside_unit_interval_refused(fraction):
 
 def detect_with(name, points):
     """Run the free-surface detector ``name`` (default parameters) on a lattice block."""
-    from lagbench.approximation import Calibration
-    from lagbench.volumes import number_density
+    from lagbench.strategies.approximation import Calibration
+    from lagbench.strategies.density_weight import number_density
 
     weight = WEIGHTS.resolve("mps")
     pairs = find_neighbors(points, RADIUS * L0)
@@ -148,7 +148,7 @@ def test_neighbour_count_flags_a_close_pair():
 
 
 def test_divergence_is_d_on_a_full_cloud():
-    from lagbench.free_surface import DivergenceOfPosition
+    from lagbench.strategies.free_surface import DivergenceOfPosition
 
     points = jittered_lattice((12, 12, 12), L0)
     pairs = find_neighbors(points, RADIUS * L0)

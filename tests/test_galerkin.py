@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
 
-from lagbench.approximation import APPROXIMATIONS
 from lagbench.errors import ConfigError, SimulationFailure
-from lagbench.laplacian import GalerkinP1
-from lagbench.linsolve import AMGSolver, AutoSolver, DirectSolver, is_symmetric
 from lagbench.neighbors import find_neighbors
-from lagbench.pressure import assemble
+from lagbench.strategies.approximation import APPROXIMATIONS
+from lagbench.strategies.laplacian import GalerkinP1
+from lagbench.strategies.pressure.equations import assemble
+from lagbench.strategies.solver.solvers import AMGSolver, AutoSolver, DirectSolver, is_symmetric
 
 from .helpers import L0, RADIUS, interior_mask, jittered_lattice
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from lagbench.errors import ConfigError
-from lagbench.gradient import GRADIENTS
 from lagbench.neighbors import find_neighbors
+from lagbench.strategies.gradient import GRADIENTS
 
 from .helpers import L0, RADIUS, interior_mask, jittered_lattice, step_context
 

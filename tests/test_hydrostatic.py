@@ -10,7 +10,7 @@ from lagbench.config import build_config
 from lagbench.neighbors import find_neighbors
 from lagbench.particles import lattice
 from lagbench.simulation import build_stepper, simulate
-from lagbench.source import SOURCES
+from lagbench.strategies.source import SOURCES
 
 from .helpers import step_context
 

@@ -81,8 +81,9 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
 def test_the_graph_reads_relative_and_function_level_imports():
     graph = import_graph()
     assert "lagbench.neighbors" in graph["lagbench.stepper"]  # from .neighbors import ...
-    assert "lagbench.laplacian.base" in graph["lagbench.laplacian.galerkin"]  # from .base
-    assert "lagbench.errors" in graph["lagbench.approximation.mls"]  # from ..errors import
+    laplacian = "lagbench.strategies.laplacian"
+    assert f"{laplacian}.base" in graph[f"{laplacian}.galerkin"]  # from .base
+    assert "lagbench.errors" in graph["lagbench.strategies.approximation.mls"]  # from ...errors
     assert "lagbench.study.layout" in graph["lagbench.cli"]  # inside a function
     assert "lagbench.result" in graph["lagbench.output.folder"]  # under TYPE_CHECKING
 

@@ -7,13 +7,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lagbench.approximation import APPROXIMATIONS
 from lagbench.errors import ConfigError
-from lagbench.kept_hierarchy import MULTIPLIER_ID, KeptHierarchy, unknown_ids
-from lagbench.laplacian import PointCollocation
-from lagbench.linsolve import AMGSolver, AutoSolver, DirectSolver
 from lagbench.neighbors import find_neighbors
-from lagbench.pressure import assemble
+from lagbench.strategies.approximation import APPROXIMATIONS
+from lagbench.strategies.laplacian import PointCollocation
+from lagbench.strategies.pressure.equations import assemble
+from lagbench.strategies.solver.kept_hierarchy import MULTIPLIER_ID, KeptHierarchy, unknown_ids
+from lagbench.strategies.solver.solvers import AMGSolver, AutoSolver, DirectSolver
 
 from .helpers import L0, RADIUS, jittered_lattice
 
@@ -126,7 +126,7 @@ def test_auto_hands_over_to_amg_and_back():
 
 def test_a_handed_over_solve_counts_the_iterations_of_both_solvers():
     """ILU(0)'s failed iterations are part of the solve's count, beside AMG's."""
-    from lagbench.linsolve import is_symmetric
+    from lagbench.strategies.solver.solvers import is_symmetric
 
     system, ids = system_of(2, 0.05)
     amg = (AMGSolver("smoothed_aggregation", "cg") if is_symmetric(system.matrix)

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from lagbench.reference import martin_moyce
+from lagbench.data.reference import martin_moyce
 from lagbench.scenes.dam_break import PAPER_PEAK_PA, dam_break_metrics
 
 L, G = 0.146, 9.81

@@ -8,7 +8,7 @@ import json
 
 import pytest
 
-import lagbench.memory as memory
+import lagbench.runtime.memory as memory
 from lagbench.cli import main
 from lagbench.config import build_config
 from lagbench.errors import TooLarge

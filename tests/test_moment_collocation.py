@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from lagbench.config import build_config
-from lagbench.laplacian import LAPLACIANS, moment_ratio
 from lagbench.neighbors import find_neighbors
 from lagbench.simulation import simulate
+from lagbench.strategies.laplacian import LAPLACIANS, moment_ratio
 from lagbench.verification.orders import observed_order
 
 from .helpers import L0, RADIUS, interior_mask, jittered_lattice

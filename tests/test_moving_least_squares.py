@@ -12,11 +12,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lagbench.approximation import APPROXIMATIONS
-from lagbench.approximation.mls import monomials
 from lagbench.errors import ConfigError
 from lagbench.neighbors import find_neighbors
-from lagbench.weights import WEIGHTS
+from lagbench.strategies.approximation import APPROXIMATIONS
+from lagbench.strategies.approximation.mls import monomials
+from lagbench.strategies.weights import WEIGHTS
 
 from .helpers import L0, RADIUS, interior_mask, jittered_lattice
 from .test_approximation import LATTICE_COUNTS, TOL, reproduction_errors

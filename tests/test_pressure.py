@@ -10,16 +10,22 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from lagbench.approximation import APPROXIMATIONS, Calibration
 from lagbench.compiled.sparse import csr_from_triplets
 from lagbench.config import build_config
 from lagbench.errors import ConfigError, SimulationFailure
-from lagbench.laplacian import PointCollocation
-from lagbench.linsolve import SOLVERS, AMGSolver, AutoSolver, DirectSolver, ILUBiCGStab
 from lagbench.neighbors import find_neighbors
-from lagbench.pressure import PRESSURE_EQUATIONS, assemble
-from lagbench.volumes import compression, number_density, volume
-from lagbench.weights import WEIGHTS
+from lagbench.strategies.approximation import APPROXIMATIONS, Calibration
+from lagbench.strategies.density_weight import compression, number_density, volume
+from lagbench.strategies.laplacian import PointCollocation
+from lagbench.strategies.pressure.equations import PRESSURE_EQUATIONS, assemble
+from lagbench.strategies.solver.solvers import (
+    SOLVERS,
+    AMGSolver,
+    AutoSolver,
+    DirectSolver,
+    ILUBiCGStab,
+)
+from lagbench.strategies.weights import WEIGHTS
 
 from .helpers import L0, RADIUS, beta_surface, jittered_lattice
 
@@ -330,7 +336,7 @@ def test_auto_hands_a_bordered_system_to_superlu(poisson):
     """The zero-mean border (pressure.with_zero_mean) puts a zero on the diagonal, where no
     AMG is defined: above direct_below, with ILU(0) given too few iterations, auto solves it
     directly instead of building a hierarchy that divides by that zero."""
-    from lagbench.pressure import with_zero_mean
+    from lagbench.strategies.pressure.equations import with_zero_mean
 
     _, system = poisson
     bordered = with_zero_mean(system)

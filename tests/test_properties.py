@@ -41,19 +41,19 @@ import pytest
 from hypothesis import Phase, assume, given, settings
 from hypothesis import strategies as st
 
-from lagbench.approximation import APPROXIMATIONS, Calibration, KernelSPH
 from lagbench.context import StepContext
 from lagbench.errors import ConfigError, SimulationFailure
-from lagbench.free_surface import FREE_SURFACE
-from lagbench.laplacian import LAPLACIANS, WeakForm, pressure_stencil
-from lagbench.linsolve import DirectSolver
 from lagbench.neighbors import find_neighbors
 from lagbench.particles import FLUID, WALL, ParticleSet
-from lagbench.pressure import PRESSURE_EQUATIONS, assemble
 from lagbench.registry import implements
-from lagbench.shifting import SHIFTING
-from lagbench.volumes import compression, number_density, volume
-from lagbench.weights import WEIGHTS
+from lagbench.strategies.approximation import APPROXIMATIONS, Calibration, KernelSPH
+from lagbench.strategies.density_weight import compression, number_density, volume
+from lagbench.strategies.free_surface import FREE_SURFACE
+from lagbench.strategies.laplacian import LAPLACIANS, WeakForm, pressure_stencil
+from lagbench.strategies.pressure.equations import PRESSURE_EQUATIONS, assemble
+from lagbench.strategies.shifting import SHIFTING
+from lagbench.strategies.solver.solvers import DirectSolver
+from lagbench.strategies.weights import WEIGHTS
 
 from .clouds import cloud_parameters, lattice_parameters, make_cloud
 from .helpers import RADIUS

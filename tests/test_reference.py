@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from lagbench.reference import buchner_p1, martin_moyce, mean_relative_error
+from lagbench.data.reference import buchner_p1, martin_moyce, mean_relative_error
 
 REFERENCE_DIR = Path(__file__).resolve().parents[1] / "reference_data"
 

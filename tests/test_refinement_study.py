@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from lagbench.reference import martin_moyce
+from lagbench.data.reference import martin_moyce
 from lagbench.study import load_study, run_study
 from lagbench.study.executors import run_case
 from lagbench.study.refinement import refinement_section, triplets

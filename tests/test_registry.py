@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from lagbench.config import STRATEGY_FAMILIES
-from lagbench.laplacian import LAPLACIANS, Laplacian
 from lagbench.registry import Registry, protocol_members
+from lagbench.strategies.laplacian import LAPLACIANS, Laplacian
 
 
 @dataclass(frozen=True)

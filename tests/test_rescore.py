@@ -10,8 +10,8 @@ import pytest
 
 from lagbench.cli import main
 from lagbench.config import build_config
-from lagbench.rescore import RescoreError, rescore
 from lagbench.simulation import run
+from lagbench.study.rescore import RescoreError, rescore
 
 
 @pytest.fixture(scope="module")

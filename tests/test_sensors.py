@@ -11,7 +11,7 @@ import pytest
 
 from lagbench.config import build_config
 from lagbench.errors import ConfigError
-from lagbench.sensors import (
+from lagbench.scenes.sensors import (
     Sensor,
     SensorArray,
     format_sensors,

@@ -1,5 +1,5 @@
-"""Right-hand sides of the pressure system (source.py) and the Mach-number alpha
-(pressure_mach.py): every registered source on the fields it must get exactly."""
+"""Right-hand sides of the pressure system (strategies/source.py) and the Mach-number alpha
+(strategies/pressure/mach.py): every registered source on the fields it must get exactly."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from lagbench.config import build_config
 from lagbench.errors import ConfigError
 from lagbench.neighbors import find_neighbors
 from lagbench.particles import lattice
-from lagbench.pressure import PRESSURE_EQUATIONS
-from lagbench.source import SOURCES
+from lagbench.strategies.pressure.equations import PRESSURE_EQUATIONS
+from lagbench.strategies.source import SOURCES
 
 from .helpers import step_context
 

@@ -140,10 +140,10 @@ def test_periodic_neighbours_use_the_minimum_image_and_positions_wrap():
 def test_zero_mean_system_fixes_the_constant_of_a_periodic_laplacian():
     import scipy.sparse.linalg as spla
 
-    from lagbench.approximation import KernelMPS
-    from lagbench.laplacian import LAPLACIANS
     from lagbench.particles import lattice
-    from lagbench.pressure import assemble
+    from lagbench.strategies.approximation import KernelMPS
+    from lagbench.strategies.laplacian import LAPLACIANS
+    from lagbench.strategies.pressure.equations import assemble
 
     n, l0 = 12, 1 / 12
     position = lattice((n, n), l0, (l0 / 2, l0 / 2))
@@ -178,9 +178,9 @@ def test_poisson_mms_jittered_coarse():
 def test_periodic_operators_see_across_the_box():
     """An MLS Laplacian on a periodic lattice is as accurate at the box faces as inside:
     the clouds there are completed by the minimum image."""
-    from lagbench.approximation import QuadraticLeastSquares
-    from lagbench.laplacian import LAPLACIANS
     from lagbench.particles import lattice
+    from lagbench.strategies.approximation import QuadraticLeastSquares
+    from lagbench.strategies.laplacian import LAPLACIANS
 
     n, l0 = 32, 1 / 32
     x = lattice((n, n), l0, (l0 / 2, l0 / 2))

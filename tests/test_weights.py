@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lagbench.weights import WEIGHTS
+from lagbench.strategies.weights import WEIGHTS
 
 RE = 0.0153  # 2.1 l0 of the seed paper
 

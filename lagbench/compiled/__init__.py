@@ -1,9 +1,10 @@
 """Numba-compiled loops over particles and pairs, one module per topic.
 
-The modules of the method (neighbors.py, approximation/mls.py, pressure.py, ...) keep their
-names and docstrings; the loop bodies they call live here. Every function is compiled
-with ``cache=True``: the first process pays the compilation once, later processes (and a
-study's spawned workers) load the machine code from ``__pycache__``.
+The modules of the method (neighbors.py, strategies/approximation/mls.py,
+strategies/pressure/equations.py, ...) keep their names and docstrings; the loop bodies
+they call live here. Every function is compiled with ``cache=True``: the first process pays
+the compilation once, later processes (and a study's spawned workers) load the machine code
+from ``__pycache__``.
 
 Loops over particles (``prange``) are compiled twice, serially and in parallel, and those
 whose body loops over the axes once more per space dimension (:func:`per_particle`); the

@@ -1,4 +1,4 @@
-"""The pair loop of the particle collisions (collision.py holds the model)."""
+"""The pair loop of the particle collisions (strategies/collisions.py holds the model)."""
 
 from __future__ import annotations
 

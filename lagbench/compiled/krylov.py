@@ -1,5 +1,5 @@
 """BiCGStab preconditioned by an incomplete LU factorisation without fill, ILU(0), on a
-CSR matrix (linsolve.py holds the solver strategies that call it).
+CSR matrix (strategies/solver/solvers.py holds the solver strategies that call it).
 
 ILU(0) keeps the sparsity pattern of A: L and U share A's entries, and the factorisation
 costs about one sweep over A's rows per off-diagonal entry. BiCGStab is van der Vorst's

@@ -1,5 +1,5 @@
-"""Weighted least-squares fits, one small moment system per particle (approximation/mls.py
-holds the method and its equations)."""
+"""Weighted least-squares fits, one small moment system per particle
+(strategies/approximation/mls.py holds the method and its equations)."""
 
 from __future__ import annotations
 

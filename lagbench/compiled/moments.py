@@ -1,5 +1,5 @@
 """Per-particle moment matrices of a cloud and their smallest eigenvalue in closed form
-(laplacian/moment.py holds the moment test that reads them)."""
+(strategies/laplacian/moment.py holds the moment test that reads them)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """The pair loops of the discrete operators: applying pair coefficients to a field
-(approximation/operators.py) and building the kernel family's coefficients
-(approximation/kernel.py holds their equations).
+(strategies/approximation/operators.py) and building the kernel family's coefficients
+(strategies/approximation/kernel.py holds their equations).
 
 Every particle sums its own pairs in pair order and writes its own rows, so the results do
 not depend on the thread count.

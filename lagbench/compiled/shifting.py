@@ -1,4 +1,4 @@
-"""The per-particle loops of the Lind shifting (shifting.py holds the method and its
+"""The per-particle loops of the Lind shifting (strategies/shifting.py holds the method and its
 equations): the displacement with its free-surface correction and cap, the linear
 least-squares velocity gradient, and the Taylor correction of the velocity.
 

@@ -1,4 +1,5 @@
-"""Sparse-matrix loops of the pressure assembly (pressure.py holds the system it builds)."""
+"""Sparse-matrix loops of the pressure assembly
+(strategies/pressure/equations.py holds the system it builds)."""
 
 from __future__ import annotations
 

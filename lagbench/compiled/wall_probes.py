@@ -1,4 +1,4 @@
-"""The sensors' pressure reconstruction at points on a wall (sensors.py holds the method).
+"""The sensors' pressure reconstruction at points on a wall (scenes/sensors.py holds the method).
 
 One pass per point over the fluid particles near the points accumulates the Shepard sums
 and the normal equations of the weighted linear fit; the fit is read where its normal

@@ -1,4 +1,4 @@
-"""The weighting functions inside compiled loops (weights.py holds their definitions).
+"""The weighting functions inside compiled loops (strategies/weights.py holds their definitions).
 
 A weight is passed to a compiled loop as its ``kind`` (one of the codes below) and its one
 ``parameter`` (the MPS floor r_min, the Gaussian shape; unused by the others), so the pair

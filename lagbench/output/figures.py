@@ -21,8 +21,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from ..data.reference import martin_moyce
 from ..particles import FLUID
-from ..reference import martin_moyce
 from .atomic import atomic_open
 from .snapshots import Snapshot
 

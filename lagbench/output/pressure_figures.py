@@ -9,7 +9,7 @@ from collections.abc import Mapping
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ..reference import buchner_p1
+from ..data.reference import buchner_p1
 from .figures import TITLE_Y
 
 PAPER_MARK = "seed paper: 21,492 Pa near t = 0.8 s\n(read from a colour scale; place not given)"

@@ -10,7 +10,7 @@ plus half a spacing for the particle's own extent; ``column_height``: the same f
 the particles of the first column at the left wall. Martin & Moyce's variables:
 Z = front_x / L against T = t sqrt(2g/L), H = column_height / (2L) against tau = t sqrt(g/L).
 
-Wall-pressure sensors (lagbench.sensors), by default two on the right wall at the bottom:
+Wall-pressure sensors (lagbench.scenes.sensors), by default two on the right wall at the bottom:
 ``s1`` over 0-2 l0 and ``s3`` over 2-4 l0 of the seed's spacing (centred 1 l0 and 3 l0 above
 the floor, fixed in metres so that a finer run reads the same segment); each step writes
 ``sensor_s1`` and ``sensor_s3`` (Pa).
@@ -44,10 +44,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..data.reference import martin_moyce, mean_relative_error
 from ..errors import ConfigError
-from ..reference import martin_moyce, mean_relative_error
-from ..sensors import SensorArray, parse_sensors, tank_walls
 from .base import SCENES, Setup
+from .sensors import SensorArray, parse_sensors, tank_walls
 from .tank import TankGeometry, fluid_neighbour_filter
 
 FIGURE2_TIMES = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
@@ -93,7 +93,7 @@ class DamBreak:
     wall_height: float = 0.292
     wall_layers: int = 3
     sensors: str = SEED_SENSORS
-    """Wall-pressure sensors, ``name:wall:centre:length;...`` (see lagbench.sensors)."""
+    """Wall-pressure sensors, ``name:wall:centre:length;...`` (see lagbench.scenes.sensors)."""
 
     run_defaults = {"t_end": 1.0}
 

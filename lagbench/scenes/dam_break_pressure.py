@@ -42,10 +42,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..data.reference import buchner_p1
 from ..errors import ConfigError
-from ..reference import buchner_p1
-from ..sensors import SensorArray, parse_sensors, tank_walls
 from .base import SCENES, Setup
+from .sensors import SensorArray, parse_sensors, tank_walls
 from .tank import TankGeometry
 
 G = 9.81

@@ -11,7 +11,7 @@ displacement of a fluid particle from where it started, in units of l0;
 ``pressure_error_l2`` = ||p - rho g (H - y)|| / ||rho g (H - y)|| over all fluid particles at
 the end of the run (not time-averaged), y measured from the floor face and H the column
 height, so a particle of the free-surface row (held at p = 0 at y = H - l0/2) counts too;
-for each wall sensor (the dam break's by default, see lagbench.sensors),
+for each wall sensor (the dam break's by default, see lagbench.scenes.sensors),
 ``sensor_<name>_rel_error``: its reading averaged like ``bottom_pressure``, relative to
 rho g (H - y) at its centre (rho g H on the floor).
 
@@ -34,9 +34,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..particles import largest_norm
-from ..sensors import parse_sensors
 from .base import SCENES, Setup
 from .dam_break import FIGURE2_TIMES, SEED_SENSORS, DamBreak
+from .sensors import parse_sensors
 
 
 @SCENES.register("hydrostatic")

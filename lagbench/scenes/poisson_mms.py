@@ -16,10 +16,11 @@ alone. Particles are the nodes ((i + 1/2) l0, (j + 1/2) l0), each displaced by u
 given, not solved), so every unknown has a complete cloud and the error measured is that of
 the interior stencil, not of one-sided boundary clouds.
 
-The Laplacian rows come from :func:`lagbench.laplacian.pressure_stencil`, the same call the
-time stepper makes (kernel rows included, where the Laplacian strategy asks for them), and
-the system from :func:`lagbench.pressure.assemble` with dt = rho = 1 and alpha = 0, solved by
-the configured solver. Metrics, over the unknowns (relative to the exact field's size):
+The Laplacian rows come from :func:`lagbench.strategies.laplacian.pressure_stencil`, the
+same call the time stepper makes (kernel rows included, where the Laplacian strategy asks
+for them), and the system from :func:`lagbench.strategies.pressure.equations.assemble` with
+dt = rho = 1 and alpha = 0, solved by the configured solver. Metrics, over the unknowns
+(relative to the exact field's size):
 
 ``error_max`` = max|p - p_exact| / max|p_exact|, ``error_l2`` = ||p - p_exact|| / ||p_exact||;
 ``grad_error_max``, ``grad_error_l2``: the same for the configured gradient strategy applied
@@ -39,13 +40,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..approximation import Calibration
 from ..context import StepContext
 from ..errors import ConfigError
-from ..laplacian import pressure_stencil
 from ..neighbors import find_neighbors
 from ..particles import FLUID, WALL, ParticleSet, lattice
-from ..pressure import assemble
+from ..strategies.approximation import Calibration
+from ..strategies.laplacian import pressure_stencil
+from ..strategies.pressure.equations import assemble
 from .base import SCENES, Setup
 
 

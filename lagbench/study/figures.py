@@ -18,11 +18,11 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
+from ..data.reference import martin_moyce
 from ..output.figures import pressure_snapshots_figure
 from ..output.folder import COLLECTION, TIMESERIES
 from ..output.pressure_figures import PAPER_MARK, sensor_columns
 from ..output.snapshots import read_collection
-from ..reference import martin_moyce
 
 PAPER_PEAK_PA = 21492.0
 PAPER_PEAK_T = 0.8

@@ -31,8 +31,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from ..data.reference import martin_moyce
 from ..output.folder import TIMESERIES
-from ..reference import martin_moyce
 from ..verification.gci import Triplet, verify_finest
 
 RESOLUTION_KEYS = ("l0", "particles_per_height")

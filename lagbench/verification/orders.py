@@ -20,11 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..approximation import APPROXIMATIONS
 from ..config import build_config
 from ..errors import ConfigError
-from ..laplacian import LAPLACIANS
 from ..simulation import simulate
+from ..strategies.approximation import APPROXIMATIONS
+from ..strategies.laplacian import LAPLACIANS
 
 DEFAULT_RESOLUTIONS = (16, 32, 64, 128)
 """1 / l0 of the default study: four resolutions, each twice the last."""

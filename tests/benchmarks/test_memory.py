@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from lagbench.config import build_config
-from lagbench.memory import estimate
+from lagbench.runtime.memory import estimate
 
 from .memory import line, measure
 

@@ -18,11 +18,11 @@ from typing import Protocol
 
 import numpy as np
 
+from ..context import StepContext
+from ..errors import ConfigError
+from ..registry import Registry
 from .approximation import KernelMPS, KernelSPH, LeastSquares
 from .approximation.mls import least_squares_operators
-from .context import StepContext
-from .errors import ConfigError
-from .registry import Registry
 from .weights import MPSWeight, Weight, Weighted, WendlandWeight
 
 

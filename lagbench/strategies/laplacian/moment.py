@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...compiled.moments import smallest_moment_eigenvalues
+from ...neighbors import NeighborList
 from ..approximation import Calibration
-from ..compiled.moments import smallest_moment_eigenvalues
-from ..neighbors import NeighborList
 from ..weights import MPSWeight
 from .base import LAPLACIANS
 from .collocation import PointCollocation

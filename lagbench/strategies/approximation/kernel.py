@@ -33,8 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..compiled.operators import mps_coefficients, sph_coefficients
-from ..neighbors import NeighborList
+from ...compiled.operators import mps_coefficients, sph_coefficients
+from ...neighbors import NeighborList
 from ..weights import MPSWeight, Weight, Weighted, WendlandWeight
 from .base import APPROXIMATIONS, Calibration
 from .operators import Operators

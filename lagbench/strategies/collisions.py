@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .compiled.collisions import collision_impulses
-from .neighbors import NeighborList, find_neighbors, periodic_lengths
-from .particles import FLUID, ParticleSet, rows_where
+from ..compiled.collisions import collision_impulses
+from ..neighbors import NeighborList, find_neighbors, periodic_lengths
+from ..particles import FLUID, ParticleSet, rows_where
 
 
 def collision_candidates(

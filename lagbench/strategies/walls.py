@@ -22,10 +22,10 @@ from typing import Protocol
 
 import numpy as np
 
-from .neighbors import NeighborList
-from .particles import DUMMY, FLUID, WALL, ParticleSet
-from .pressure import ExtraRows
-from .registry import Registry
+from ..neighbors import NeighborList
+from ..particles import DUMMY, FLUID, WALL, ParticleSet
+from ..registry import Registry
+from .pressure.equations import ExtraRows
 from .weights import Weight, Weighted, WendlandWeight
 
 
@@ -83,7 +83,7 @@ class MPSWalls:
 
     def __post_init__(self) -> None:
         if self.wall_rows not in ("kernel", "approximation"):
-            from .errors import ConfigError
+            from ..errors import ConfigError
 
             raise ConfigError(
                 f"mps walls: wall_rows must be kernel or approximation, got {self.wall_rows!r}"

@@ -8,9 +8,9 @@ from typing import Protocol
 
 import numpy as np
 
-from ..neighbors import NeighborList
-from ..particles import lattice
-from ..registry import Registry
+from ...neighbors import NeighborList
+from ...particles import lattice
+from ...registry import Registry
 from .operators import Operators
 
 

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...errors import ConfigError
+from ...neighbors import NeighborList
 from ..approximation import Operators
-from ..errors import ConfigError
-from ..neighbors import NeighborList
 from .base import LAPLACIANS, Stencil
 
 

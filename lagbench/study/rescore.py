@@ -24,16 +24,16 @@ from typing import Any
 
 import numpy as np
 
-from .config import build_config
-from .errors import LagbenchError
-from .output.atomic import atomic_write_text
-from .output.folder import COLLECTION, SUMMARY, TIMESERIES
-from .output.snapshots import read_collection
-from .output.summary import json_safe, versions
-from .output.timeseries import read_timeseries
-from .particles import FLUID, ParticleSet
-from .scenes import SCENES
-from .simulation import scene_metrics
+from ..config import build_config
+from ..errors import LagbenchError
+from ..output.atomic import atomic_write_text
+from ..output.folder import COLLECTION, SUMMARY, TIMESERIES
+from ..output.snapshots import read_collection
+from ..output.summary import json_safe, versions
+from ..output.timeseries import read_timeseries
+from ..particles import FLUID, ParticleSet
+from ..scenes import SCENES
+from ..simulation import scene_metrics
 
 
 class RescoreError(LagbenchError):

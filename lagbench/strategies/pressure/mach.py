@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ConfigError
-from .pressure import PRESSURE_EQUATIONS
+from ...errors import ConfigError
+from .equations import PRESSURE_EQUATIONS
 
 
 @PRESSURE_EQUATIONS.register("alpha_mach")

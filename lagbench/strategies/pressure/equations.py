@@ -22,10 +22,10 @@ from typing import Protocol
 import numpy as np
 import scipy.sparse as sp
 
-from .compiled.sparse import anchored, pressure_matrix
-from .errors import ConfigError
-from .laplacian.base import Stencil
-from .registry import Registry
+from ...compiled.sparse import anchored, pressure_matrix
+from ...errors import ConfigError
+from ...registry import Registry
+from ..laplacian.base import Stencil
 
 
 class PressureEquation(Protocol):

@@ -37,11 +37,11 @@ from typing import Protocol
 
 import numpy as np
 
+from ..context import StepContext
+from ..errors import ConfigError
+from ..registry import Registry
 from .approximation import Operators
-from .context import StepContext
-from .errors import ConfigError
-from .registry import Registry
-from .volumes import compression
+from .density_weight import compression
 
 
 class Source(Protocol):

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..compiled.operators import divergence_rows, gradient_rows, laplacian_rows, value_rows
-from ..neighbors import NeighborList
+from ...compiled.operators import divergence_rows, gradient_rows, laplacian_rows, value_rows
+from ...neighbors import NeighborList
 
 
 @dataclass

@@ -40,9 +40,9 @@ from functools import cache
 
 import numpy as np
 
-from ..compiled.least_squares import fit_clouds, monomial_table
-from ..errors import ConfigError
-from ..neighbors import NeighborList
+from ...compiled.least_squares import fit_clouds, monomial_table
+from ...errors import ConfigError
+from ...neighbors import NeighborList
 from ..weights import WEIGHTS, Weight, Weighted, WendlandWeight
 from .base import APPROXIMATIONS
 from .operators import Operators

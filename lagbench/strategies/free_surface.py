@@ -27,7 +27,7 @@ lattice value so that a full cloud gives exactly d, and the threshold is a fract
 gives at most 0.67 d (3D: 0.73 d), its second row 0.999 d.
 
 Every detector gets the number density n*, the pair list at r* and the lattice
-:class:`~lagbench.approximation.Calibration` of the density weight (n0, the lattice
+:class:`~lagbench.strategies.approximation.Calibration` of the density weight (n0, the lattice
 neighbour count, l0).
 """
 
@@ -38,10 +38,10 @@ from typing import Protocol
 
 import numpy as np
 
+from ..errors import ConfigError
+from ..neighbors import NeighborList
+from ..registry import Registry
 from .approximation import Calibration
-from .errors import ConfigError
-from .neighbors import NeighborList
-from .registry import Registry
 from .weights import Weight, Weighted, WendlandWeight
 
 

@@ -1,4 +1,5 @@
-"""Particle volumes and the source term of the pressure equation (eq. 37).
+"""The number density n_i (with the density weight), the particle volumes and the source
+term of the pressure equation (eq. 37).
 
 With a constant base the volume of particle i is Omega_i = 1 / n_i up to a constant, n_i
 being the MPS number density sum_j w(|r_ij|) over every particle, solid ones included
@@ -16,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .neighbors import NeighborList
+from ..neighbors import NeighborList
 
 
 def number_density(pairs: NeighborList, weight) -> np.ndarray:

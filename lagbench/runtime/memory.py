@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import os
 
-from .errors import TooLarge
+from ..errors import TooLarge
 
 BYTES_PER_PARTICLE = 700
 BYTES_PER_PAIR = 270

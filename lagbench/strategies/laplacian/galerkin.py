@@ -52,8 +52,8 @@ from math import factorial
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import ConfigError, FailureReason, SimulationFailure
-from ..neighbors import NeighborList
+from ...errors import ConfigError, FailureReason, SimulationFailure
+from ...neighbors import NeighborList
 from .base import LAPLACIANS, Stencil
 
 

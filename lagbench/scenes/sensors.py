@@ -32,8 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .compiled.wall_probes import reconstruct_at
-from .errors import ConfigError
+from ..compiled.wall_probes import reconstruct_at
+from ..errors import ConfigError
 
 WALLS = ("left", "right", "floor")
 SAMPLES = 9

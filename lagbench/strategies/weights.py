@@ -19,9 +19,9 @@ from typing import Protocol
 
 import numpy as np
 
-from .compiled import weights as compiled
-from .errors import ConfigError
-from .registry import Registry
+from ..compiled import weights as compiled
+from ..errors import ConfigError
+from ..registry import Registry
 
 
 class Weight(Protocol):

@@ -41,10 +41,10 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .compiled.krylov import bicgstab_ilu0
-from .errors import ConfigError, FailureReason, SimulationFailure
+from ...compiled.krylov import bicgstab_ilu0
+from ...errors import ConfigError, FailureReason, SimulationFailure
+from ...registry import Registry
 from .kept_hierarchy import KeptHierarchy
-from .registry import Registry
 
 
 @dataclass
@@ -153,12 +153,12 @@ HIERARCHY_SEED = 0
 class AMGSolver:
     """A pyamg hierarchy as the preconditioner of a Krylov method, started from ``x0``.
 
-    Given a run's :class:`~lagbench.kept_hierarchy.KeptHierarchy` (``kept``) and the
-    unknowns' stable ids (``ids``), the hierarchy of an earlier step preconditions this
-    one's matrix while it pays. Its cost per solve so far, in iterations, is its setup
-    (``setup_cost`` iterations' worth) plus the iterations of every solve with it, divided
-    by those solves; while a solve takes no more iterations than that average the hierarchy
-    is kept, and once one takes more, the next solve builds a new one (the rule that keeps
+    Given a run's :class:`~lagbench.strategies.solver.kept_hierarchy.KeptHierarchy`
+    (``kept``) and the unknowns' stable ids (``ids``), the hierarchy of an earlier step
+    preconditions this one's matrix while it pays. Its cost per solve so far, in iterations,
+    is its setup (``setup_cost`` iterations' worth) plus the iterations of every solve with
+    it, divided by those solves; while a solve takes no more iterations than that average the
+    hierarchy is kept, and once one takes more, the next solve builds a new one (the rule that keeps
     the average cost per solve lowest when the iterations rise with the hierarchy's age).
     So a hierarchy lives long while the flow changes slowly and is rebuilt every other step
     or so through a splash; the decision rests on iteration counts alone, so a run's results

@@ -41,11 +41,11 @@ from typing import Protocol
 
 import numpy as np
 
-from .compiled.shifting import lind_shift, velocity_gradients
-from .errors import ConfigError
-from .neighbors import NeighborList, periodic_lengths, wrap
-from .particles import ParticleSet
-from .registry import Registry
+from ..compiled.shifting import lind_shift, velocity_gradients
+from ..errors import ConfigError
+from ..neighbors import NeighborList, periodic_lengths, wrap
+from ..particles import ParticleSet
+from ..registry import Registry
 
 
 class Shifting(Protocol):

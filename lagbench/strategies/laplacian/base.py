@@ -14,11 +14,11 @@ from typing import Protocol
 import numpy as np
 import scipy.sparse as sp
 
+from ...compiled.sparse import merged_entries
+from ...context import StepContext
+from ...neighbors import NeighborList
+from ...registry import Registry
 from ..approximation import KernelMPS, Operators
-from ..compiled.sparse import merged_entries
-from ..context import StepContext
-from ..neighbors import NeighborList
-from ..registry import Registry
 
 
 class Laplacian(Protocol):
