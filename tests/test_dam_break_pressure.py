@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from lagbench.config import build_config
-from lagbench.data.reference import buchner_p1
+from lagbench.data.reference import buchner_p1, converged_p1, peer_p1
 from lagbench.errors import ConfigError
-from lagbench.scenes.dam_break_pressure import curve_metrics, pressure_metrics
+from lagbench.scenes.dam_break_pressure import curve_metrics, noise, pressure_metrics
 from lagbench.simulation import build_stepper, simulate
 
 
@@ -70,6 +70,37 @@ def test_curve_metrics_of_a_known_curve():
     inside = curve_metrics(t[t < 3.0], p[t < 3.0])
     assert inside["arrival"] == m["arrival"]
     assert np.isnan(inside["first_peak"]) and np.isnan(inside["impact_impulse"])
+
+
+def test_noise_is_the_swing_about_the_running_mean():
+    t = np.linspace(0.0, 7.0, 70_001)
+    # A smooth curve has no noise; a swing of amplitude a about it has RMS a / sqrt(2).
+    smooth = 1.0 + 0.2 * np.sin(t)
+    assert noise(t, smooth, 3.0, 5.0) == pytest.approx(0.0, abs=2e-4)
+    swing = smooth + 0.5 * np.sin(2 * np.pi * t / 0.01)
+    assert noise(t, swing, 3.0, 5.0) == pytest.approx(0.5 / math.sqrt(2), rel=1e-2)
+    # Step-to-step alternation (+a, -a), as a pressure that flips every step.
+    steps = np.linspace(0.0, 7.0, 7001)
+    flipping = 0.8 + 0.3 * (-1.0) ** np.arange(len(steps))
+    assert noise(steps, flipping, 3.0, 5.0) == pytest.approx(0.3, rel=2e-2)
+
+
+def test_converged_curve_scored_against_itself_and_the_peers():
+    rho, g, H = 1000.0, 9.81, 0.6
+    def score(curve):
+        return pressure_metrics(curve["t_nd"] / math.sqrt(g / H), curve["p_nd"] * rho * g * H,
+                                H, g, rho)
+    itself = score(converged_p1())
+    assert itself["p1_mad_converged"] == pytest.approx(0.0, abs=1e-12)
+    for key in ("arrival", "impact_impulse", "mean_3_5", "noise_3_5"):
+        assert itself[f"p1_{key}"] == pytest.approx(itself[f"converged_{key}"])
+    # The peer's figures as published (TrixiParticles EDAC, 40 and 80 particles per height).
+    coarse, fine = score(peer_p1("edac", 40)), score(peer_p1("edac", 80))
+    assert coarse["p1_mad_converged"] == pytest.approx(0.117, abs=2e-3)
+    assert fine["p1_mad_converged"] == pytest.approx(0.049, abs=2e-3)
+    assert itself["converged_mean_3_5"] == pytest.approx(1.013, abs=2e-3)
+    assert itself["converged_impact_impulse"] == pytest.approx(1.593, abs=2e-3)
+    assert fine["p1_noise_3_5"] < coarse["p1_noise_3_5"]
 
 
 def test_short_run_writes_the_sensor_and_keeps_every_particle():

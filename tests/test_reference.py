@@ -14,7 +14,8 @@ from lagbench.data.reference import buchner_p1, martin_moyce, mean_relative_erro
 REFERENCE_DIR = Path(__file__).resolve().parents[1] / "reference_data"
 
 
-@pytest.mark.parametrize("name", ["martin_moyce_1952.csv", "buchner_2002_p1.csv"])
+@pytest.mark.parametrize(
+    "name", ["martin_moyce_1952.csv", "buchner_2002_p1.csv", "trixiparticles_dam_break_2d.csv"])
 def test_package_ships_an_identical_copy(name):
     shipped = resources.files("lagbench.data").joinpath(name).read_bytes()
     assert (REFERENCE_DIR / name).read_bytes() == shipped

@@ -1,4 +1,5 @@
-"""Experimental reference data shipped with the package (see reference_data/README.md)."""
+"""Reference data shipped with the package: experiments and a peer's converged simulations
+(see reference_data/README.md)."""
 
 from __future__ import annotations
 
@@ -29,6 +30,35 @@ def buchner_p1() -> pd.DataFrame:
     (see reference_data/README.md)."""
     with resources.files("lagbench.data").joinpath("buchner_2002_p1.csv").open() as fh:
         return pd.read_csv(fh, comment="#")
+
+
+CONVERGED_P1 = ("edac", 400)
+"""The scheme and particles per height of the converged P1 curve (trixiparticles_dam_break)."""
+
+
+@lru_cache(maxsize=1)
+def trixiparticles_dam_break() -> pd.DataFrame:
+    """TrixiParticles.jl's simulations of the Buchner / Marrone et al. dam break (EDAC and
+    WCSPH at 40, 80 and 400 particles per height): ``scheme``, ``particles_per_height``,
+    ``t_nd`` = t sqrt(g/H), ``p1_nd`` = p / (rho g H), ``front_x_nd`` = x / H (see
+    reference_data/README.md)."""
+    name = "trixiparticles_dam_break_2d.csv"
+    with resources.files("lagbench.data").joinpath(name).open() as fh:
+        return pd.read_csv(fh, comment="#")
+
+
+def peer_p1(scheme: str, particles_per_height: int) -> pd.DataFrame:
+    """One of trixiparticles_dam_break()'s P1 curves, as ``t_nd`` and ``p_nd``."""
+    table = trixiparticles_dam_break()
+    rows = table[(table.scheme == scheme) & (table.particles_per_height == particles_per_height)]
+    if rows.empty:
+        raise KeyError(f"no TrixiParticles curve {scheme} at {particles_per_height} per height")
+    return rows[["t_nd", "p1_nd"]].rename(columns={"p1_nd": "p_nd"}).reset_index(drop=True)
+
+
+def converged_p1() -> pd.DataFrame:
+    """The converged P1 curve: TrixiParticles' EDAC at 400 particles per height."""
+    return peer_p1(*CONVERGED_P1)
 
 
 def mean_relative_error(t_model, y_model, t_ref, y_ref) -> float:

@@ -22,8 +22,14 @@ beside the same figure of the experiment (``experiment_*``):
 - ``p1_mean_3_5``: the time average over [3, 5] (the plateau after the impact);
 - ``p1_second_peak``, ``p1_second_peak_t``: the largest value in [5.5, 6.5] and its time
   (the breaking wave closing on the wall);
+- ``p1_noise_3_5``: the RMS over [3, 5] of p minus its centred running mean of width 0.1
+  (the mean of the piecewise-linear curve over [t - 0.05, t + 0.05]), at the curve's own
+  samples: the step-to-step swing a time filter would hide;
 - ``p1_mad_2_7``: the mean absolute difference from the experiment over [2, 7], in units of
-  rho g H, both curves linearly interpolated on a uniform grid of 1,001 points.
+  rho g H, both curves linearly interpolated on a uniform grid of 1,001 points;
+- ``p1_mad_converged``: the same difference over [2.4, 6.4] from the converged curve, the
+  EDAC simulation of TrixiParticles.jl at 400 particles per height (reference_data/README.md),
+  whose figures are given as ``converged_*`` beside the experiment's.
 
 References
 ----------
@@ -42,7 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..data.reference import buchner_p1
+from ..data.reference import buchner_p1, converged_p1
 from ..errors import ConfigError
 from .base import SCENES, Setup
 from .sensors import SensorArray, parse_sensors, tank_walls
@@ -58,6 +64,8 @@ FIRST_PEAK_SPAN = 1.0
 PLATEAU = (3.0, 5.0)
 SECOND_PEAK = (5.5, 6.5)
 COMPARED = (2.0, 7.0)
+COMPARED_CONVERGED = (2.4, 6.4)
+NOISE_WIDTH = 0.1
 GRID_POINTS = 1001
 
 
@@ -147,7 +155,29 @@ def curve_metrics(t_nd: np.ndarray, p_nd: np.ndarray) -> dict[str, float]:
     else:
         second = second_t = nan
     return {"arrival": arrival, "first_peak": first, "impact_impulse": impulse,
-            "mean_3_5": mean, "second_peak": second, "second_peak_t": second_t}
+            "mean_3_5": mean, "noise_3_5": noise(t_nd, p_nd, *PLATEAU) if covers else nan,
+            "second_peak": second, "second_peak_t": second_t}
+
+
+def noise(t: np.ndarray, p: np.ndarray, start: float, end: float,
+          width: float = NOISE_WIDTH) -> float:
+    """The RMS, over the samples in [start, end], of p minus its centred running mean of
+    ``width`` (the mean of the piecewise-linear curve over [t - width/2, t + width/2])."""
+    integral = np.r_[0.0, np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(t))]
+    inside = (t >= start) & (t <= end)
+    lower, upper = t[inside] - 0.5 * width, t[inside] + 0.5 * width
+    running = (np.interp(upper, t, integral) - np.interp(lower, t, integral)) / width
+    return float(np.sqrt(np.mean((p[inside] - running) ** 2)))
+
+
+def mean_abs_difference(t_a, p_a, t_b, p_b, span: tuple[float, float]) -> float:
+    """The mean |a - b| over ``span``, both curves interpolated linearly on a uniform grid
+    of GRID_POINTS (held at their first value before it); NaN unless both reach its end."""
+    t_a, t_b = np.asarray(t_a, float), np.asarray(t_b, float)
+    if not (len(t_a) and len(t_b)) or min(t_a[-1], t_b[-1]) < span[1]:
+        return float("nan")
+    grid = np.linspace(*span, GRID_POINTS)
+    return float(np.abs(np.interp(grid, t_a, p_a) - np.interp(grid, t_b, p_b)).mean())
 
 
 def _integral(t: np.ndarray, p: np.ndarray, start: float, end: float) -> float:
@@ -165,14 +195,12 @@ def pressure_metrics(t, p, H: float, g: float, rho: float) -> dict[str, float]:
     p_nd = np.asarray(p, float) / (rho * g * H)
     # The run starts at t = 0 with a dry sensor: the curve begins at (0, 0).
     t_nd, p_nd = np.r_[0.0, t_nd], np.r_[0.0, p_nd]
-    ref = buchner_p1()
-    model, experiment = curve_metrics(t_nd, p_nd), curve_metrics(ref["t_nd"], ref["p_nd"])
-    out = {f"p1_{k}": v for k, v in model.items()}
-    out |= {f"experiment_{k}": v for k, v in experiment.items()}
-    grid = np.linspace(*COMPARED, GRID_POINTS)
-    covered = t_nd[-1] >= COMPARED[1] and ref["t_nd"].iloc[-1] >= COMPARED[1]
-    out["p1_mad_2_7"] = (
-        float(np.abs(np.interp(grid, t_nd, p_nd) - np.interp(grid, ref["t_nd"], ref["p_nd"]))
-              .mean()) if covered else float("nan")
-    )
+    ref, converged = buchner_p1(), converged_p1()
+    out = {f"p1_{k}": v for k, v in curve_metrics(t_nd, p_nd).items()}
+    out |= {f"experiment_{k}": v for k, v in curve_metrics(ref["t_nd"], ref["p_nd"]).items()}
+    out |= {f"converged_{k}": v
+            for k, v in curve_metrics(converged["t_nd"], converged["p_nd"]).items()}
+    out["p1_mad_2_7"] = mean_abs_difference(t_nd, p_nd, ref["t_nd"], ref["p_nd"], COMPARED)
+    out["p1_mad_converged"] = mean_abs_difference(
+        t_nd, p_nd, converged["t_nd"], converged["p_nd"], COMPARED_CONVERGED)
     return out
