@@ -174,15 +174,20 @@ def test_p1_table_puts_each_case_beside_the_experiment_and_says_by_how_much():
     experiment = {"experiment_arrival": 2.5, "experiment_first_peak": 0.7,
                   "experiment_impact_impulse": 0.5, "experiment_mean_3_5": 0.55,
                   "experiment_second_peak": 0.9, "experiment_second_peak_t": 5.8}
+    converged = {"converged_arrival": 2.37, "converged_first_peak": 2.5,
+                 "converged_impact_impulse": 1.6, "converged_mean_3_5": 1.0,
+                 "converged_second_peak": 1.4, "converged_second_peak_t": 6.5}
     cases = pd.DataFrame([
         {"l0": 0.6 / n, "p1_arrival": 2.4, "p1_first_peak": 1.4 * k, "p1_impact_impulse": 0.6,
          "p1_mean_3_5": 0.66, "p1_second_peak": 1.8, "p1_second_peak_t": 6.0,
-         "p1_mad_2_7": 0.2} | experiment
+         "p1_mad_2_7": 0.2, "p1_mad_converged": 0.3 / k} | experiment | converged
         for k, n in enumerate((40, 80), start=1)
     ])
     table = comparison_table([("mls2", cases)])
-    assert list(table["resolution"]) == ["H/40", "H/80", "experiment"]
-    assert table["first peak"].tolist() == [1.4, 2.8, 0.7]
+    assert list(table["resolution"]) == ["H/40", "H/80", "experiment", "H/400"]
+    assert table["first peak"].tolist() == [1.4, 2.8, 0.7, 2.5]
+    assert table["mean |diff| from converged [2.4, 6.4]"].tolist()[:2] == [0.3, 0.15]
+    assert table["strategy"].iloc[-1] == "TrixiParticles EDAC"
     text = difference_text(table)
     assert text.startswith("mls2 at H/80: arrival -0.10")
     assert "first peak 4.0 times" in text and "impact impulse 1.20 times" in text

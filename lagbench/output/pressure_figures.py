@@ -9,7 +9,7 @@ from collections.abc import Mapping
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ..data.reference import buchner_p1
+from ..data.reference import buchner_p1, converged_p1
 from .figures import TITLE_Y
 
 PAPER_MARK = "seed paper: 21,492 Pa near t = 0.8 s\n(read from a colour scale; place not given)"
@@ -39,10 +39,13 @@ def sensor_history_figure(series: pd.DataFrame, title: str,
 
 
 def p1_axes(ax, label_experiment: bool = True) -> None:
-    """Buchner's P1 and the axis labels of the nondimensional pressure figure."""
-    ref = buchner_p1()
+    """Buchner's P1, the converged curve (TrixiParticles EDAC, H/400) and the axis labels of
+    the nondimensional pressure figure."""
+    ref, converged = buchner_p1(), converged_p1()
     ax.plot(ref["t_nd"], ref["p_nd"], "o", ms=3, mfc="none", color="black",
             label="Buchner (2002), P1" if label_experiment else None)
+    ax.plot(converged["t_nd"], converged["p_nd"], color="0.45", lw=1.0, ls="--",
+            label="TrixiParticles EDAC, H/400" if label_experiment else None)
     ax.set(xlabel="t √(g/H)", ylabel="p / (ρ g H)", xlim=(0, 7.5))
     ax.grid(alpha=0.3)
 

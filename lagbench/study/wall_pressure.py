@@ -22,7 +22,7 @@ from ..output.pressure_figures import p1_axes
 from .refinement import NO_SERIES, metric_value, series_of
 
 FIGURES = {"arrival": "arrival", "first_peak": "first peak", "impact_impulse": "impact impulse",
-           "mean_3_5": "mean [3, 5]", "second_peak": "second peak",
+           "mean_3_5": "mean [3, 5]", "noise_3_5": "noise [3, 5]", "second_peak": "second peak",
            "second_peak_t": "second peak time"}
 """P1's figures (scenes/dam_break_pressure.py), as the table heads them."""
 
@@ -49,21 +49,31 @@ def _resolution(case: pd.Series) -> int:
     return int(round(_height(case) / float(case["l0"])))
 
 
+CONVERGED_DIFF = "mean |diff| from converged [2.4, 6.4]"
+REFERENCES = (("Buchner (2002)", "experiment", "experiment"),
+              ("TrixiParticles EDAC", "converged", "H/400"))
+"""The reference curves' rows: name, the metrics' prefix (scenes/dam_break_pressure.py) and
+the resolution column's entry."""
+
+
 def comparison_table(groups: list[tuple[str, pd.DataFrame]]) -> pd.DataFrame:
-    """P1's figures per case, and the experiment's in the last row (from the cases' own
-    ``experiment_*`` metrics, computed like the run's)."""
-    rows, experiment = [], None
+    """P1's figures per case, then the experiment's and the converged curve's (from the
+    cases' own ``experiment_*`` and ``converged_*`` metrics, computed like the run's)."""
+    rows, references = [], {}
     for label, group in groups:
         for _, case in group.iterrows():
             row = {"strategy": label, "resolution": f"H/{_resolution(case)}"}
             row |= {head: metric_value(case, f"p1_{key}") for key, head in FIGURES.items()}
             row["mean |diff| [2, 7]"] = metric_value(case, "p1_mad_2_7")
+            row[CONVERGED_DIFF] = metric_value(case, "p1_mad_converged")
             rows.append(row)
-            if experiment is None and math.isfinite(metric_value(case, "experiment_arrival")):
-                experiment = {head: metric_value(case, f"experiment_{key}")
-                              for key, head in FIGURES.items()}
-    if experiment is not None:
-        rows.append({"strategy": "Buchner (2002)", "resolution": "experiment"} | experiment)
+            for name, prefix, resolution in REFERENCES:
+                if name not in references and math.isfinite(
+                        metric_value(case, f"{prefix}_arrival")):
+                    references[name] = {"strategy": name, "resolution": resolution} | {
+                        head: metric_value(case, f"{prefix}_{key}")
+                        for key, head in FIGURES.items()}
+    rows += [references[name] for name, _, _ in REFERENCES if name in references]
     return pd.DataFrame(rows)
 
 
@@ -74,8 +84,8 @@ def difference_text(table: pd.DataFrame) -> str:
         return ""
     exp = measured.iloc[0]
     sentences = []
-    for label, group in table[table["resolution"] != "experiment"].groupby("strategy",
-                                                                          sort=False):
+    cases = table[~table["strategy"].isin([name for name, _, _ in REFERENCES])]
+    for label, group in cases.groupby("strategy", sort=False):
         fine = group.iloc[-1]
         ratio = {head: fine[head] / exp[head]
                  for head in ("first peak", "impact impulse", "mean [3, 5]", "second peak")}
