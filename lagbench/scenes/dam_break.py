@@ -47,7 +47,7 @@ import numpy as np
 from ..data.reference import martin_moyce, mean_relative_error
 from ..errors import ConfigError
 from .base import SCENES, Setup
-from .sensors import SensorArray, parse_sensors, tank_walls
+from .sensors import SAMPLES, Reading, SensorArray, parse_sensors, tank_walls
 from .tank import TankGeometry, fluid_neighbour_filter
 
 FIGURE2_TIMES = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
@@ -160,7 +160,8 @@ class DamBreak:
     def sensor_array(self, geom: TankGeometry, config) -> SensorArray:
         """This scene's sensors on the faces of ``geom``; refuses one off every wall."""
         walls = tank_walls(geom.left_face, geom.right_face, geom.floor, geom.wall_rows * geom.l0)
-        return SensorArray(parse_sensors(self.sensors), walls, config.radius * geom.l0)
+        return SensorArray(parse_sensors(self.sensors), walls, geom.l0,
+                           Reading("linear_fit", config.radius, SAMPLES))
 
 
 def dam_break_metrics(

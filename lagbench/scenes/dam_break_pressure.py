@@ -4,7 +4,11 @@ Marrone et al. (2011).
 A water column H = 0.6 m high and 2H wide stands at the left of a tank 5.366 H long, with
 side walls ``wall_height`` H tall (3 H by default: nothing leaves the tank, and a particle
 that did would be counted in ``particles_removed``). Sensor P1 sits on the right wall,
-8.4 mm tall and centred 6 mm above the floor (De Courcy et al. 2024). The resolution is set
+8.4 mm tall and centred 6 mm above the floor (De Courcy et al. 2024), read as the references
+read it: the mean of ``sensor_points`` = 10 points along it, each a Wendland C2 kernel
+interpolation of the fluid pressure of support ``sensor_support`` = 4 l0, each particle's
+pressure clipped at zero (``sensor_reading = "kernel"``; ``linear_fit`` is the reading of the
+other scenes; lagbench.scenes.sensors). The resolution is set
 in particles per height, ``particles_per_height`` (40: l0 = H/40, 80 x 40 = 3,200 fluid
 particles); l0 follows from it and may not be set directly. The run ends at
 t sqrt(g/H) = 7.
@@ -51,7 +55,7 @@ import numpy as np
 from ..data.reference import buchner_p1, converged_p1
 from ..errors import ConfigError
 from .base import SCENES, Setup
-from .sensors import SensorArray, parse_sensors, tank_walls
+from .sensors import Reading, SensorArray, parse_sensors, tank_walls
 from .tank import TankGeometry
 
 G = 9.81
@@ -79,6 +83,13 @@ class DamBreakPressure:
     """Side wall height in units of H."""
     wall_layers: int = 3
     sensors: str = P1
+    """``name:wall:centre:length[:reading[:support[:points]]];...`` (lagbench.scenes.sensors)."""
+    sensor_reading: str = "kernel"
+    """How a sensor reads unless it says: ``kernel`` (the references') or ``linear_fit``."""
+    sensor_support: float = 4.0
+    """The reading's kernel support, in l0."""
+    sensor_points: int = 10
+    """Points along a sensor's segment."""
 
     run_defaults = {"t_end": T_END_ND / math.sqrt(G / 0.6)}
 
@@ -106,7 +117,8 @@ class DamBreakPressure:
         geom = self.geometry()
         l0, H = geom.l0, self.height
         walls = tank_walls(geom.left_face, geom.right_face, geom.floor, geom.wall_rows * l0)
-        sensors = SensorArray(parse_sensors(self.sensors), walls, config.radius * l0)
+        reading = Reading(self.sensor_reading, self.sensor_support, self.sensor_points)
+        sensors = SensorArray(parse_sensors(self.sensors), walls, l0, reading)
         rho_g_H = config.rho * config.g * H
         names = [s.name for s in sensors.sensors]
 
