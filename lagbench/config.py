@@ -71,6 +71,9 @@ class RunConfig:
     initial value by more than this times the scene's energy scale (the larger of the
     initial kinetic energy and the potential energy of the column's height); an inviscid
     run can only lose energy, so growth is an instability (``energy_growth``)."""
+    volume_limit: float = 0.01
+    """The fraction of its initial volume the fluid may gain or lose (lagbench.budgets)
+    before the run's summary warns (``volume_warning``); a warning, not a failure."""
     collision_distance: float = 0.8
     """Pairs closer than this (in l0) collide inelastically after each step; 0 is off."""
     collision_restitution: float = 0.2
@@ -123,12 +126,13 @@ class RunConfig:
         return out
 
 
-OPERATIONAL_KEYS = ("checkpoint_every",)
-"""Run parameters that change how a run is carried out, never what it computes."""
+OPERATIONAL_KEYS = ("checkpoint_every", "volume_limit")
+"""Run parameters that change how a run is carried out or reported, never what it computes
+(``volume_limit`` only sets when the summary warns)."""
 
 POSITIVE_KEYS = (
     "l0", "radius", "courant", "dt_max", "dt_min", "t_end", "rho", "p_limit", "energy_limit",
-    "checkpoint_every",
+    "checkpoint_every", "volume_limit",
 )
 
 

@@ -6,6 +6,7 @@ Below both the stepper and simulation.py, which make them, and output/, which wr
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -37,8 +38,16 @@ class StepRecord:
     cloud, or handed to the kernel row because the cloud is sparse or one-sided)."""
     n_removed: int = 0
     """Particles taken out so far (over the top of a side wall)."""
+    volume: float = math.nan
+    """The fluid's volume (m^2 in 2-D; lagbench.budgets), every VOLUME_EVERY steps."""
+    energy_kinetic: float = math.nan
+    energy_potential: float = math.nan
+    """The fluid's energies (J/m in 2-D) at the end of the step."""
+    energy_collisions: float = math.nan
+    energy_shifting: float = math.nan
+    energy_clipping: float = math.nan
+    """The energy the step's collisions, shifting and pressure clipping changed (J/m)."""
     observables: dict = field(default_factory=dict)
-
 
 
 @dataclass

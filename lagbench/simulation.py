@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from . import checkpoint
+from .budgets import Budget, budget_metrics
 from .config import RunConfig
 from .errors import ConfigError, FailureReason, SimulationFailure
 from .output import RunFolder, Snapshot, records_to_frame
@@ -122,7 +123,8 @@ def simulate(
     status = "ok" if reason is None else f"failed: {reason}: {detail}"
     # A run that reached t_end is judged at t_end, not at the step that passed it.
     particles = end_state[-1] if reason is None and end_state else stepper.ps
-    metrics, metrics_error = scene_metrics(stepper.setup, timeseries, particles, status)
+    metrics, metrics_error = run_metrics(config, stepper.setup, timeseries, particles, status,
+                                         stepper.budget)
     # Counts at t = 0: the size of the problem (particles that overtop a wall are removed).
     initial_kind = snapshots[0].kind
     return RunResult(
@@ -213,6 +215,21 @@ def scene_metrics(
     return {}, error
 
 
+def run_metrics(
+    config: RunConfig, setup: Setup, series: pd.DataFrame, particles: ParticleSet, status: str,
+    budget: Budget | None = None,
+) -> tuple[dict, str | None]:
+    """The scene's metrics (:func:`scene_metrics`) and the budgets' (lagbench.budgets), for a
+    run with a time series; ``budget``: the run's, else one made from the scene's initial
+    particles (a rescore: the same reference, since the scene builds the same start)."""
+    metrics, error = scene_metrics(setup, series, particles, status)
+    if not series.empty and particles is not None:
+        if budget is None:
+            budget = Budget(setup.particles, setup.gravity, config.rho, config.l0, setup.box)
+        metrics |= budget_metrics(series, budget, particles, config.volume_limit)
+    return metrics, error
+
+
 def run(
     config: RunConfig, out_dir: Path, progress: bool = False, overwrite: bool = False,
     resume: bool = False, memory_guard: bool = True,
@@ -251,6 +268,7 @@ def run(
 
 
 __all__ = [
-    "OutputExistsError", "RunResult", "build_stepper", "refused", "run", "scene_metrics",
+    "OutputExistsError", "RunResult", "build_stepper", "refused", "run", "run_metrics",
+    "scene_metrics",
     "simulate", "simulate_static",
 ]

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .budgets import Budget
 from .context import StepContext
 from .errors import FailureReason, SimulationFailure, UnsupportedConfiguration
 from .neighbors import find_neighbors, wrap
@@ -116,6 +117,9 @@ class Stepper:
         heights = -(self.ps.position[self.fluid_rows] @ self.setup.gravity)
         spread = float(np.ptp(heights)) if len(heights) else 0.0
         self.energy_scale = max(kinetic0, len(heights) * spread)
+        # The volume and energy budgets (budgets.py), measured beside the method, never fed back.
+        self.budget = None if self.static else Budget(self.ps, setup.gravity, config.rho,
+                                                      self.l0, setup.box)
 
     def _masks(self) -> None:
         self.fluid = self.ps.kind == FLUID
@@ -186,13 +190,17 @@ class Stepper:
         p[system.unknowns] = p_unknown[: len(system.unknowns)]
         if self.setup.zero_mean_pressure:
             p[system.unknowns] -= p[system.unknowns].mean()
+        raw = None  # the pressure as solved, kept when the clipping changes it (budgets)
         if self.pressure_eq.clip_negative:
+            raw = p.copy() if (p < 0).any() else None
             # Koshizuka & Oka (1996): a liquid that cannot sustain tension.
             np.maximum(p, 0.0, out=p)
         # V, VI
         grad = self.gradient(context, p)
         velocity = u_star
         velocity[rows_f] -= (dt / cfg.rho) * grad[rows_f]
+        clipping = 0.0 if raw is None else self.budget.clipping(
+            velocity, velocity + (dt / cfg.rho) * (grad - self.gradient(context, raw)), dt, rows_f)
         ps.position[rows_f] += dt * velocity[rows_f]
         ps.velocity = velocity
         ps.pressure = p
@@ -200,13 +208,16 @@ class Stepper:
         # long as no particle moved more than half the gap to the search radius since r*.
         shift = largest_norm(ps.position - r_star)
         candidates = collision_candidates(pairs, shift, cfg.collision_distance * self.l0)
+        energy_before = self.budget.energy(ps)
         collide(
             ps, self.l0, dt, cfg.collision_distance, cfg.collision_restitution, self.setup.box,
             candidates,
         )
         if self.setup.box is not None:
             ps.position[rows_f] = wrap(ps.position[rows_f], self.setup.box)
+        energy_collided = self.budget.energy(ps)
         self.shifting.shift(ps, pairs, surface, fluid, self.l0, self.setup.box)
+        budget = self.budget.record(ps, energy_before, energy_collided, clipping)
         self.t += dt
         self.fallback_total += n_fallback
         fluid_pairs = fluid[pairs.j]
@@ -224,6 +235,7 @@ class Stepper:
             n_surface=int(np.count_nonzero(surface & fluid)),
             n_fallback=n_fallback,
             n_removed=self.n_removed,
+            **budget,
             observables=observables,
         )
         try:
@@ -308,7 +320,7 @@ class Stepper:
             "kept": kept, "t": self.t, "n_removed": self.n_removed,
             "fallback_total": self.fallback_total,
             "energy0": self.energy0, "energy_scale": self.energy_scale,
-            "stage_seconds": dict(self.timer.seconds),
+            "budget_steps": self.budget.steps, "stage_seconds": dict(self.timer.seconds),
         }
 
     def restore(self, state: dict) -> None:
@@ -319,6 +331,7 @@ class Stepper:
         self.t, self.n_removed = state["t"], state["n_removed"]
         self.fallback_total = state["fallback_total"]
         self.energy0, self.energy_scale = state["energy0"], state["energy_scale"]
+        self.budget.steps = state["budget_steps"]
         self.timer.seconds.update(state["stage_seconds"])
         arrays = state["arrays"]
         self.kept.restore(

@@ -83,8 +83,8 @@ def test_a_run_killed_and_resumed_equals_the_uninterrupted_run(tmp_path):
     # Finished: the folder is as a run never interrupted leaves it, no checkpoint and no
     # file a cut-short write left.
     assert sorted(os.listdir(killed)) == [
-        "figure2.png", "martin_moyce.png", "particles.pvd", "pressure.png", "snapshots",
-        "summary.json", "timeseries.csv",
+        "budgets.png", "figure2.png", "martin_moyce.png", "particles.pvd", "pressure.png",
+        "snapshots", "summary.json", "timeseries.csv",
     ]
     assert len(os.listdir(killed / "snapshots")) == 3
 

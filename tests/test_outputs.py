@@ -27,8 +27,8 @@ FAST = {"l0": "0.0146", "approximation": "kernel", "t_end": "0.06"}
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 SUMMARY_KEYS = {
     "scene", "parameters", "n_fluid", "n_solid", "steps", "t_end", "wall_time_s", "status",
-    "reason", "metrics", "metrics_error", "stage_seconds", "resumed_at", "versions", "machine",
-    "finished_at",
+    "reason", "metrics", "metrics_error", "stage_seconds", "resumed_at", "warnings", "versions",
+    "machine", "finished_at",
 }
 
 

@@ -10,6 +10,7 @@ Layout::
     martin_moyce.png        dam break only: front and height against Martin & Moyce (1952)
     pressure.png            scenes with wall sensors: their readings beside p_max
     p1.png                  dam_break_pressure: sensor P1 against Buchner (2002)
+    budgets.png             stepped scenes: volume, energy and what changed it (budgets.py)
     checkpoint.npz          while the run goes on: its state, for --resume (lagbench.checkpoint)
 
 Every file is written atomically, and ``summary.json`` is removed first when a folder is
@@ -26,6 +27,7 @@ from typing import TYPE_CHECKING
 
 from ..errors import LagbenchError
 from .atomic import TEMP_SUFFIX
+from .budget_figures import budget_figure
 from .figures import martin_moyce_figure, pressure_snapshots_figure, save_png
 from .pressure_figures import p1_figure, sensor_columns, sensor_history_figure
 from .snapshots import Snapshot, write_pvd, write_vtp
@@ -44,6 +46,7 @@ FIGURE2 = "figure2.png"
 MARTIN_MOYCE = "martin_moyce.png"
 PRESSURE = "pressure.png"
 P1 = "p1.png"
+BUDGETS = "budgets.png"
 CHECKPOINT = "checkpoint.npz"
 
 
@@ -81,7 +84,8 @@ class RunFolder:
         ``--out`` pointing at a folder with other things in it loses nothing else)."""
         # The summary goes first: from here on the folder is not a result.
         self.summary_path.unlink(missing_ok=True)
-        names = (TIMESERIES, COLLECTION, FIGURE2, MARTIN_MOYCE, PRESSURE, P1, CHECKPOINT)
+        names = (TIMESERIES, COLLECTION, FIGURE2, MARTIN_MOYCE, PRESSURE, P1, BUDGETS,
+                 CHECKPOINT)
         owned = [self.path / name for name in names]
         owned += list((self.path / SNAPSHOT_DIR).glob(SNAPSHOT_PATTERN))
         for path in owned:
@@ -146,6 +150,10 @@ def _figures(result: RunResult) -> dict[str, Callable]:
     if result.info.get("pressure_reference") == "buchner_2002_p1" and "sensor_p1" in series:
         figures[P1] = lambda: p1_figure(series, result.info["H"], result.config.g,
                                         result.config.rho, result.metrics)
+    if "energy_initial" in result.metrics and len(series):
+        shown = {**result.metrics, "volume_limit": result.config.volume_limit}
+        figures[BUDGETS] = lambda: budget_figure(
+            series, shown, f"{result.config.scene}: budgets ({result.n_fluid} fluid particles)")
     return figures
 
 

@@ -9,7 +9,9 @@ null when ok), ``parameters`` (every resolved run parameter, strategy and scene 
 null where a value could not be computed), ``metrics_error`` (why the metrics are missing,
 null normally), ``stage_seconds`` (``neighbours``, ``assembly``, ``solve``, ``rest``),
 ``resumed_at`` (the times t at which the run went on from a checkpoint, empty for a run
-that was never interrupted), ``versions``, ``machine``, ``finished_at`` (UTC, ISO 8601).
+that was never interrupted), ``warnings`` (the text of every metric named ``*_warning``,
+e.g. ``volume_warning``: the fluid's volume left ``volume_limit``; empty normally),
+``versions``, ``machine``, ``finished_at`` (UTC, ISO 8601).
 
 A static scene (poisson_mms: no time loop) has ``steps`` 0 and ``t_end`` 0.
 
@@ -78,6 +80,11 @@ def machine() -> dict[str, Any]:
     }
 
 
+def warnings_of(metrics: dict[str, Any]) -> list[str]:
+    """The texts of the metrics named ``*_warning``, in their order."""
+    return [str(v) for k, v in metrics.items() if k.endswith("_warning")]
+
+
 def build_summary(result: RunResult) -> dict[str, Any]:
     return json_safe(
         {
@@ -94,6 +101,7 @@ def build_summary(result: RunResult) -> dict[str, Any]:
             "metrics_error": result.metrics_error,
             "stage_seconds": result.stage_seconds,
             "resumed_at": list(result.resumed_at),
+            "warnings": warnings_of(result.metrics),
             "versions": versions(),
             "machine": machine(),
             "finished_at": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),

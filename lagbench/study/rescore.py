@@ -29,11 +29,11 @@ from ..errors import LagbenchError
 from ..output.atomic import atomic_write_text
 from ..output.folder import COLLECTION, SUMMARY, TIMESERIES
 from ..output.snapshots import read_collection
-from ..output.summary import json_safe, versions
+from ..output.summary import json_safe, versions, warnings_of
 from ..output.timeseries import read_timeseries
 from ..particles import FLUID, ParticleSet
 from ..scenes import SCENES
-from ..simulation import scene_metrics
+from ..simulation import run_metrics
 
 
 class RescoreError(LagbenchError):
@@ -120,9 +120,9 @@ def rescored(folder: Path, summary: dict[str, Any]) -> dict[str, Any]:
     config = rebuild_config(summary, folder)
     setup = config.scene_object().build(config)
     particles = final_particles(folder, summary)
-    metrics, error = scene_metrics(setup, series, particles, summary["status"])
+    metrics, error = run_metrics(config, setup, series, particles, summary["status"])
     return {**summary, "metrics": metrics, "metrics_error": error,
-            "rescored_with": versions()}
+            "warnings": warnings_of(metrics), "rescored_with": versions()}
 
 
 def rescore(path: Path) -> tuple[list[Path], list[Path]]:
