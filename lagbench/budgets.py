@@ -16,13 +16,16 @@ too small to raise c to one half on its own):
 Only the positions and the initial spacing enter, so the measure is the same for every
 method. Why this and not a sum over particles: in the interior of any cloud of the right
 density c averages 1 whatever the arrangement, so the area does not depend on how the
-particles are ordered (a union of l0 x l0 squares loses the gaps between squares of a
-disordered cloud: a third of the area for random points); at a flat free surface or wall the
-level 1/2 of a symmetric kernel lies half a spacing beyond the last row, where the fluid
-ends; and a cloud compressed to spacing s occupies N s^d, which is what is measured, where
-a sum of volumes V0 never changes. |Omega| is read on a grid of spacing GRID l0, each node
-counting the fraction of its cell on the inner side of the level line from c and its
-gradient (exact for a level line along an axis), with grad c summed analytically.
+particles are ordered, where the union of l0 x l0 squares around them loses the gaps a
+disordered cloud leaves between its squares (on the 80 x 40 block below, rasterised at
+l0/20: -6.3 % jittered by 0.1 l0, -17 % by 0.3 l0, -6.2 % rotated by 0.3 rad, against
+-0.08 to -0.18 % here); at a flat free surface or wall the level 1/2 of a symmetric kernel
+lies half a spacing beyond the last row, where the fluid ends; and a cloud compressed to
+spacing s occupies N s^d, which is what is measured, where a sum of volumes V0 never
+changes (and a cloud spread beyond its spacing, with c still above 1/2, reads as a gain).
+|Omega| is read on a grid of spacing GRID l0, each node counting the fraction of its cell
+on the inner side of the level line from c and its gradient (exact for a level line along
+an axis), with grad c summed analytically.
 Measured (tests/test_budgets.py): an 80 x 40 lattice block reads N V0 within -0.08 % and a
 10 x 20 one within -0.67 % (its edges read 0.007 l0 inside, each corner 0.23 l0^2 short:
 the error is constant while the shape is, and V is compared with its own start); the same
@@ -34,7 +37,8 @@ inside. Splashes: a lone particle counts V0 exactly, a lone pair 1.34 V0 each (c
 each, and their own area adds), a line of 20 particles 0.90 V0 each, a 3 x 3 cluster 0.88
 and a film two particles thick 0.97: thin films and small clusters are counted short by up
 to an eighth of their volume. A measure costs about 30 ms at 3,200 particles, so it is
-taken every VOLUME_EVERY steps (the other rows are empty) and at the run's end.
+taken every VOLUME_EVERY steps (the other rows are empty) and at the run's end: about 2 % of
+dam_break_pressure at H/40, whose steps took 126 ms each on the same (loaded) machine.
 Two dimensions only (NaN otherwise), and not in a periodic box, which the fluid fills.
 
 Energy
