@@ -6,12 +6,18 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from lagbench.config import build_config
 from lagbench.data.reference import buchner_p1, converged_p1, peer_p1
 from lagbench.errors import ConfigError
-from lagbench.scenes.dam_break_pressure import curve_metrics, noise, pressure_metrics
+from lagbench.scenes.dam_break_pressure import (
+    curve_metrics,
+    mean_abs_difference,
+    noise,
+    pressure_metrics,
+)
 from lagbench.simulation import build_stepper, simulate
 
 
@@ -111,3 +117,22 @@ def test_short_run_writes_the_sensor_and_keeps_every_particle():
     assert (result.timeseries["sensor_p1"] == 0.0).all()  # the wave has not arrived
     assert result.metrics["particles_removed"] == 0
     assert np.isnan(result.metrics["p1_mad_2_7"])
+
+
+def test_every_sensor_gets_its_own_figures():
+    """A second reading of P1's segment is scored like P1, under its own name."""
+    config = build_config("dam_break_pressure", {
+        "sensors": "p1:right:0.006:0.0084;fit:right:0.006:0.0084:linear_fit:2.1:9"})
+    setup = build_stepper(config).setup
+    ref = converged_p1()
+    rho_g_H = config.rho * config.g * 0.6
+    series = pd.DataFrame({"t": ref["t_nd"] / math.sqrt(config.g / 0.6),
+                           "sensor_p1": ref["p_nd"] * rho_g_H,
+                           "sensor_fit": 0.5 * ref["p_nd"] * rho_g_H, "n_removed": 0})
+    metrics = setup.metrics(series, setup.particles)
+    assert metrics["p1_mad_converged"] == pytest.approx(0.0, abs=1e-12)
+    assert metrics["fit_mean_3_5"] == pytest.approx(0.5 * metrics["p1_mean_3_5"])
+    half = mean_abs_difference(ref["t_nd"], 0.5 * ref["p_nd"], ref["t_nd"], ref["p_nd"],
+                               (2.4, 6.4))
+    assert metrics["fit_mad_converged"] == pytest.approx(half, rel=1e-9)
+    assert "fit_experiment_arrival" not in metrics and "fit_arrival" in metrics

@@ -35,6 +35,11 @@ beside the same figure of the experiment (``experiment_*``):
   EDAC simulation of TrixiParticles.jl at 400 particles per height (reference_data/README.md),
   whose figures are given as ``converged_*`` beside the experiment's.
 
+Every other sensor of the scene gets the same figures of its own curve, named after it
+(``<name>_mean_3_5``, ``<name>_mad_converged``, ...): a run that also reads P1's segment
+with other supports or the linear fit (``--set sensors=...``) says at once how much the
+figures depend on the reading.
+
 References
 ----------
 B. Buchner (2002), Green water on ship-type offshore structures, PhD thesis, TU Delft.
@@ -124,9 +129,14 @@ class DamBreakPressure:
 
         def metrics(series, particles):
             out = {}
-            if "p1" in names:
-                out.update(pressure_metrics(series["t"], series["sensor_p1"], H, config.g,
-                                            config.rho))
+            for name in names:
+                figures = pressure_metrics(series["t"], series[f"sensor_{name}"], H, config.g,
+                                           config.rho)
+                if name == "p1":
+                    out.update(figures)
+                else:
+                    out.update({f"{name}_{k[3:]}": v for k, v in figures.items()
+                                if k.startswith("p1_")})
             out["particles_removed"] = int(series["n_removed"].iloc[-1])
             return out
 
