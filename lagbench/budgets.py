@@ -36,7 +36,11 @@ itself on the 80 x 40 block: the level line moves out by about 0.016 l0 per 1 % 
 inside. Splashes: a lone particle counts V0 exactly, a lone pair 1.34 V0 each (c is 0.49 at
 each, and their own area adds), a line of 20 particles 0.90 V0 each, a 3 x 3 cluster 0.88
 and a film two particles thick 0.97: thin films and small clusters are counted short by up
-to an eighth of their volume. A measure costs about 30 ms at 3,200 particles, so it is
+to an eighth of their volume. On a splashing flow the measure's own parameters show: the
+final state of dam_break_pressure (default method) reads +1.41 % at H/40 and +1.18 % at
+H/80; with a grid of l0/4 +1.11 and +1.14 %, with h = l0 +0.77 and +0.95 %, with h = 1.5 l0
++1.69 and +1.26 %: an uncertainty of a few tenths of a percent that shrinks with l0, on a
+gain the choices agree on. A measure costs about 30 ms at 3,200 particles, so it is
 taken every VOLUME_EVERY steps (the other rows are empty) and at the run's end: about 2 % of
 dam_break_pressure at H/40, whose steps took 126 ms each on the same (loaded) machine.
 Two dimensions only (NaN otherwise), and not in a periodic box, which the fluid fills.
