@@ -60,6 +60,9 @@ face). The energy scale of the relative figures is E_k + E_p at the start. Per s
   pressure as solved, the same u* and the same gradient operator (a second gradient, taken
   only on a step that clipped anything):
   m sum_i [ (|u_i^c|^2 - |u_i^r|^2) / 2 - dt g . (u_i^c - u_i^r) ].
+  With ``paper_remedied`` the seed dam break clips on 453 of its 455 steps to 0.3 s and
+  the second gradient costs 0.5 % of the run; to 0.1 s the clipping changed its energy by
+  -0.94 % of E0.
 
 The semi-implicit step itself changes E by -m g^2 dt^2 / 2 per particle and step in free
 fall (tests/test_budgets.py); the budgets do not attribute that part.
