@@ -27,22 +27,24 @@ changes (and a cloud spread beyond its spacing, with c still above 1/2, reads as
 on the inner side of the level line from c and its gradient (exact for a level line along
 an axis), with grad c summed analytically.
 Measured (tests/test_budgets.py): an 80 x 40 lattice block reads N V0 within -0.08 % and a
-10 x 20 one within -0.67 % (its edges read 0.007 l0 inside, each corner 0.23 l0^2 short:
-the error is constant while the shape is, and V is compared with its own start); the same
-after any translation to 1e-12 (the grid is laid from the particles' lowest corner); within
--0.08 % after rotations of 0.1 to 1 rad; jittered by up to 0.3 l0, -0.03 to -0.18 % (four
-draws; the rough edges). A uniform compression of 1 % or 2 % of the area is read as 0.95 of
-itself on the 80 x 40 block: the level line moves out by about 0.016 l0 per 1 % as c rises
-inside. Splashes: a lone particle counts V0 exactly, a lone pair 1.34 V0 each (c is 0.49 at
-each, and their own area adds), a line of 20 particles 0.90 V0 each, a 3 x 3 cluster 0.88
-and a film two particles thick 0.97: thin films and small clusters are counted short by up
-to an eighth of their volume. On a splashing flow the measure's own parameters show: the
-final state of dam_break_pressure (default method) reads +1.41 % at H/40 and +1.18 % at
-H/80; with a grid of l0/4 +1.11 and +1.14 %, with h = l0 +0.77 and +0.95 %, with h = 1.5 l0
-+1.69 and +1.26 %: an uncertainty of a few tenths of a percent that shrinks with l0, on a
-gain the choices agree on. A measure costs about 30 ms at 3,200 particles, so it is
-taken every VOLUME_EVERY steps (the other rows are empty) and at the run's end: about 2 % of
-dam_break_pressure at H/40, whose steps took 126 ms each on the same (loaded) machine.
+10 x 20 one within -0.67 % (its edges read 0.007 l0 inside, each corner 0.23 l0^2 short: the
+error is constant while the shape is, and V is compared with its own start); the same after
+any translation to 1e-12 (the grid is laid from the particles' lowest corner); within -0.08
+% after rotations of 0.1 to 1 rad; jittered by up to 0.3 l0, -0.03 to -0.18 % (four draws;
+the rough edges); the elliptical drop's lattice under its exact, area-preserving flow to t =
+0.0076 s, strained to (0.51, 1.94), -0.48 %. A uniform compression of 1 % or 2 % of the area
+is read as 0.95 of itself on the 80 x 40 block: the level line moves out by about 0.016 l0
+per 1 % as c rises inside. Splashes: a lone particle counts V0 exactly, a lone pair 1.34 V0
+each (c is 0.49 at each, and their own area adds), a line of 20 particles 0.90 V0 each, a 3
+x 3 cluster 0.88 and a film two particles thick 0.97: thin films and small clusters are
+counted short by up to an eighth of their volume. On a splashing flow the measure's own
+parameters show: the final state of dam_break_pressure (default method) reads +1.41 % at
+H/40 and +1.18 % at H/80; with a grid of l0/4 +1.11 and +1.14 %, with h = l0 +0.77 and +0.95
+%, with h = 1.5 l0 +1.69 and +1.26 %: an uncertainty of a few tenths of a percent that
+shrinks with l0, on a gain the choices agree on. A measure costs about 30 ms at 3,200
+particles, so it is taken every VOLUME_EVERY steps (the other rows are empty) and at the
+run's end: about 2 % of dam_break_pressure at H/40, whose steps took 126 ms each on the same
+(loaded) machine.
 Two dimensions only (NaN otherwise), and not in a periodic box, which the fluid fills.
 
 Energy

@@ -154,3 +154,16 @@ def test_budget_of_a_periodic_box_has_no_volume():
     ps = ParticleSet.block(lattice((4, 4), 0.1, (0.05, 0.05)), FLUID)
     budget = Budget(ps, np.zeros(2), 1000.0, 0.1, np.array([0.4, 0.4]))
     assert np.isnan(budget.reference.volume)
+
+
+def test_a_strained_lattice_keeps_its_area():
+    """The elliptical drop's lattice under the exact, area-preserving flow to t = 0.0076 s,
+    strained to (0.51, 1.94): its rows along y are then almost 2 l0 apart, and it reads
+    -0.48 % (-0.09 % strained to (0.6, 1.67))."""
+    from lagbench.scenes.elliptical_drop import EllipticalDrop, exact_axes
+
+    x = EllipticalDrop().particles(0.05, 1000.0).position
+    start = fluid_volume(x, 0.05)
+    for stretch, bound in ((0.6, 1.5e-3), (exact_axes(0.0076)[1], 6e-3)):
+        strained = x * np.array([stretch, 1 / stretch])
+        assert abs(fluid_volume(strained, 0.05) / start - 1) < bound
