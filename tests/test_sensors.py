@@ -28,9 +28,11 @@ KERNEL = Reading("kernel", 4.0, 10)
 
 
 def test_text_round_trip():
-    sensors = parse_sensors("a:right:0.006:0.0084; b:floor:0.5:0.1; c:left:0.1:0.01:kernel:3:7")
+    sensors = parse_sensors("a:right:0.006:0.0084; b:floor:0.5:0.1; c:left:0.1:0.01:kernel:3:7;"
+                            "d:left:0.2:0.01::2.5")
     assert sensors == (Sensor("a", "right", 0.006, 0.0084), Sensor("b", "floor", 0.5, 0.1),
-                       Sensor("c", "left", 0.1, 0.01, "kernel", 3.0, 7))
+                       Sensor("c", "left", 0.1, 0.01, "kernel", 3.0, 7),
+                       Sensor("d", "left", 0.2, 0.01, None, 2.5))
     assert parse_sensors(format_sensors(sensors)) == sensors
     assert parse_sensors("") == ()
 

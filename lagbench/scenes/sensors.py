@@ -112,17 +112,19 @@ def parse_sensors(text: str) -> tuple[Sensor, ...]:
         if wall not in WALLS:
             raise ConfigError(f"sensor {name!r}: unknown wall {wall!r}; accepted: "
                               f"{', '.join(WALLS)}")
+        # An empty optional field leaves it to the scene's Reading (format_sensors writes one
+        # before a field that is set).
+        reading, support, points = (fields[4:] + ["", "", ""])[:3]
         try:
             centre_m, length_m = float(centre), float(length)
-            support = float(fields[5]) if len(fields) > 5 else None
-            points = int(fields[6]) if len(fields) > 6 else None
+            support = float(support) if support else None
+            points = int(points) if points else None
         except ValueError:
             raise ConfigError(
                 f"sensor {name!r}: centre, length and support must be numbers, points a whole "
                 f"number, got {':'.join(fields[2:])!r}"
             ) from None
-        sensors.append(Sensor(name, wall, centre_m, length_m,
-                              fields[4] if len(fields) > 4 else None, support, points))
+        sensors.append(Sensor(name, wall, centre_m, length_m, reading or None, support, points))
     names = [s.name for s in sensors]
     duplicated = sorted({n for n in names if names.count(n) > 1})
     if duplicated:
