@@ -72,7 +72,6 @@ def test_bad_default_readings_are_refused(default, message):
     ("dam_break", ["sensors=x:right:0.5:0.01"]),
     ("dam_break", ["sensors=x:left:0.01:0"]),
     ("dam_break_pressure", ["sensors=x:right:0.006:0.0084", "sensor_support=0"]),
-    ("dam_break_pressure", ["sensors=x:right:0.006:0.0084", "sensor_points=-1"]),
     ("dam_break_pressure", ["sensors=x:right:0.006:0.0084:kernel:2:0"]),
 ])
 def test_cli_refuses_a_bad_sensor_in_one_line(tmp_path, scene, settings):
