@@ -61,6 +61,14 @@ def converged_p1() -> pd.DataFrame:
     return peer_p1(*CONVERGED_P1)
 
 
+CONVERGED_FRONT_T = 1.98
+"""Martin & Moyce's T = t sqrt(2g/L) at which the converged front is known."""
+CONVERGED_FRONT_Z = 2.667
+"""The surge front Z = x/L at T = 1.98 that converged models agree on: the Richardson limit
+of lagbench's kernel series at l0, l0/2, l0/4 (reports/dam_break_refinement: 2.624, 2.659,
+2.665, order 2.5, GCI 0.06 %), 14.5 % ahead of Martin & Moyce's 2.33 (reference_data/README.md)."""
+
+
 def mean_relative_error(t_model, y_model, t_ref, y_ref) -> float:
     """Mean |y(t_ref) - y_ref| / y_ref, the model linearly interpolated at the reference
     times; NaN when the model does not cover all of them."""

@@ -12,6 +12,34 @@ from ..particles import ParticleSet
 from ..registry import Registry
 
 
+@dataclass(frozen=True)
+class ResultsLayout:
+    """The columns of ``timeseries.csv`` that a scene's metrics read, so that another code's
+    results in the same columns are scored by the same metrics (``lagbench score``).
+
+    Attributes
+    ----------
+    required : tuple of str
+        Columns without which no metric can be computed (``t`` first, in seconds).
+    optional : dict
+        A column (or a prefix ending in ``*``) to the metrics that need it; without it those
+        metrics are NaN, with the reason.
+    particle_metrics : tuple of str
+        Metrics computed from the particles at the end of the run: NaN from a time series
+        alone.
+    headline : tuple of str
+        The scene's figures: a file from which none of them can be computed is refused.
+    conventions : str
+        What each column means: units, where x is measured from, what the front is.
+    """
+
+    required: tuple[str, ...]
+    optional: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    particle_metrics: tuple[str, ...] = ()
+    headline: tuple[str, ...] = ()
+    conventions: str = ""
+
+
 class Scene(Protocol):
     """A scene: its parameters (dataclass fields) and the Setup it builds.
 
@@ -21,6 +49,8 @@ class Scene(Protocol):
         The registered name (set by the registry).
     run_defaults : dict
         RunConfig values the scene changes (``{}``: the paper's Section 9 values).
+    results_layout : ResultsLayout or None
+        The time-series columns its metrics read (None: a static scene, nothing to score).
     """
 
     name: str

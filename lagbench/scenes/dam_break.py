@@ -24,7 +24,10 @@ points of Table 6 before a wave reflected from the right wall can be back at the
 (``wave_return_tau``; in the seed's tank tau <= 5.1, 15 of the 17 points, the others counted
 in ``height_points_after_return``): Martin & Moyce's surge ran free along the plane, so
 their residual height has no returning wave in it. Outside these conditions the metric is
-left out and ``martin_moyce_not_applicable`` says why.
+left out and ``martin_moyce_not_applicable`` says why. Beside the experiment, the front at
+T = 1.98 is compared with the front that converged models agree on (``front_Z_at_T_1_98``,
+``front_error_converged``; lagbench.data.reference.CONVERGED_FRONT_Z): inviscid models run
+12-14 % ahead of Martin & Moyce, so the experiment alone rewards numerical dissipation.
 
 References
 ----------
@@ -44,9 +47,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..data.reference import martin_moyce, mean_relative_error
+from ..data.reference import (
+    CONVERGED_FRONT_T,
+    CONVERGED_FRONT_Z,
+    martin_moyce,
+    mean_relative_error,
+)
 from ..errors import ConfigError
-from .base import SCENES, Setup
+from .base import SCENES, ResultsLayout, Setup
 from .sensors import SensorArray, parse_sensors, tank_walls
 from .tank import TankGeometry, fluid_neighbour_filter
 
@@ -96,6 +104,18 @@ class DamBreak:
     """Wall-pressure sensors, ``name:wall:centre:length;...`` (see lagbench.scenes.sensors)."""
 
     run_defaults = {"t_end": 1.0}
+    results_layout = ResultsLayout(
+        required=("t", "front_x", "column_height"),
+        optional={"p_max": ("p_max_overall", "t_p_max_overall"),
+                  "sensor_*": ("sensor_peak_075_085", "sensor_*_max")},
+        headline=("front_error_mean_rel", "front_error_converged", "height_error_mean_rel"),
+        conventions=(
+            "t in s from the release; front_x (m): the leading edge, from the left wall's "
+            "face, the largest x of a fluid particle attached to the bulk (at least 3 fluid "
+            "neighbours within 2.1 l0) plus l0/2; column_height (m): from the floor's face, "
+            "the largest y plus l0/2 of the same particles within l0 of the left wall; "
+            "p_max (Pa): the largest fluid pressure; sensor_<name> (Pa): wall sensors"),
+    )
 
     def geometry(self, l0: float) -> TankGeometry:
         counts = {}
@@ -173,7 +193,10 @@ def dam_break_metrics(
     ``height_error_mean_rel`` covers every Table 6 point up to where the run stopped, but
     for those after a reflected wave can return (``height_points_after_return``),
     ``height_error_tau_le_2_5`` the first eleven (tau <= 2.5); ``front_error_mean_rel``
-    every Table 2 point inside the tank (NaN when the run ends before the last of them).
+    every Table 2 point inside the tank (NaN when the run ends before the last of them);
+    ``front_error_converged`` the front at T = 1.98 against the converged models' (see
+    :func:`converged_front`). Without a ``p_max`` column (another code's results), the
+    largest pressure is NaN.
     """
     column_height = 2 * L if column_height is None else column_height
     tank_width = SURGE_ROOM * L if tank_width is None else tank_width
@@ -213,12 +236,27 @@ def dam_break_metrics(
         out["height_error_tau_le_2_5"] = mean_relative_error(
             tau, H_model, early["tau"], early["H"]
         )
+    if not why:
+        out.update(converged_front(T, series["front_x"].to_numpy() / L))
     if why:
         out["martin_moyce_not_applicable"] = "; ".join(why)
-    out["p_max_overall"] = float(series["p_max"].max())
-    out["t_p_max_overall"] = float(series["t"][series["p_max"].idxmax()])
+    if "p_max" in series:
+        out["p_max_overall"] = float(series["p_max"].max())
+        out["t_p_max_overall"] = float(series["t"][series["p_max"].idxmax()])
+    else:
+        out["p_max_overall"] = out["t_p_max_overall"] = float("nan")
     out.update(sensor_peak(series))
     return out
+
+
+def converged_front(T: np.ndarray, Z: np.ndarray) -> dict[str, float]:
+    """The front Z at CONVERGED_FRONT_T (linear in T) and its signed relative difference
+    from the converged front CONVERGED_FRONT_Z (NaN for a run that ends before that time)."""
+    if not len(T) or T[-1] < CONVERGED_FRONT_T or T[0] > CONVERGED_FRONT_T:
+        z = float("nan")
+    else:
+        z = float(np.interp(CONVERGED_FRONT_T, T, Z))
+    return {"front_Z_at_T_1_98": z, "front_error_converged": z / CONVERGED_FRONT_Z - 1.0}
 
 
 def sensor_peak(series) -> dict[str, float | str]:

@@ -50,7 +50,7 @@ import numpy as np
 
 from ..data.reference import buchner_p1, converged_p1
 from ..errors import ConfigError
-from .base import SCENES, Setup
+from .base import SCENES, ResultsLayout, Setup
 from .sensors import SensorArray, parse_sensors, tank_walls
 from .tank import TankGeometry
 
@@ -81,6 +81,17 @@ class DamBreakPressure:
     sensors: str = P1
 
     run_defaults = {"t_end": T_END_ND / math.sqrt(G / 0.6)}
+    results_layout = ResultsLayout(
+        required=("t", "sensor_p1"),
+        optional={"n_removed": ("particles_removed",)},
+        headline=("p1_arrival", "p1_mean_3_5", "p1_mad_2_7", "p1_mad_converged"),
+        conventions=(
+            "t in s from the release (the curve is taken to start at p = 0 at t = 0); "
+            "sensor_p1 (Pa): the pressure on the right wall's segment 1.8-10.2 mm above the "
+            "floor's face, the sensor's own average (lagbench: a linear least-squares fit at "
+            "9 points; TrixiParticles: a kernel average at 10); n_removed: fluid particles "
+            "that left the tank"),
+    )
 
     def run_values(self) -> dict[str, float]:
         """l0 = height / particles_per_height"""
@@ -115,7 +126,8 @@ class DamBreakPressure:
             if "p1" in names:
                 out.update(pressure_metrics(series["t"], series["sensor_p1"], H, config.g,
                                             config.rho))
-            out["particles_removed"] = int(series["n_removed"].iloc[-1])
+            out["particles_removed"] = (int(series["n_removed"].iloc[-1])
+                                        if "n_removed" in series else float("nan"))
             return out
 
         return Setup(

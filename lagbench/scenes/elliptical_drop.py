@@ -43,7 +43,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..particles import FLUID, ParticleSet, lattice
-from .base import SCENES, Setup
+from .base import SCENES, ResultsLayout, Setup
 
 
 @lru_cache(maxsize=32)
@@ -82,6 +82,18 @@ class EllipticalDrop:
     """A(0) (1/s)."""
 
     run_defaults = {"t_end": 0.0076, "g": 0.0, "l0": 0.05, "dt_max": 1e-4}
+    results_layout = ResultsLayout(
+        required=("t", "semi_major_axis"),
+        particle_metrics=("semi_minor_axis", "centre_pressure", "centre_pressure_rel_error",
+                          "pressure_error_l2"),
+        headline=("semi_major_axis_rel_error",),
+        conventions=(
+            "t in s; semi_major_axis (m): R sqrt(sum (y - ybar)^2 / sum (y0 - ybar0)^2), the "
+            "ratio of second moments now and at t = 0 (from a time series alone, b is this "
+            "column interpolated at t_end). Particles (x, y, p) at t_end, in the order of "
+            "lagbench's lattice (round(2R/l0) nodes a side centred on 0, those inside R), "
+            "give the rest"),
+    )
 
     def columns(self, l0: float) -> int:
         count = int(round(2 * self.radius / l0))
@@ -118,7 +130,17 @@ class EllipticalDrop:
         def metrics(series, particles):
             # The final particles are at t_end (interpolated) when the run got there, where
             # the series' last step may have passed it.
-            A, a = exact_axes(min(float(series["t"].iloc[-1]), config.t_end), A0)
+            t_final = min(float(series["t"].iloc[-1]), config.t_end)
+            A, a = exact_axes(t_final, A0)
+            if particles is None:  # a time series alone (another code's results)
+                b = float(np.interp(t_final, series["t"], series["semi_major_axis"]))
+                nan = float("nan")
+                return {"semi_major_axis": b, "semi_major_axis_exact": R / a,
+                        "semi_major_axis_rel_error": b / (R / a) - 1.0,
+                        "semi_minor_axis": nan, "semi_minor_axis_exact": a * R,
+                        "centre_pressure": nan,
+                        "centre_pressure_exact": rho * A**2 * (a * R) ** 2 / (a**4 + 1),
+                        "centre_pressure_rel_error": nan, "pressure_error_l2": nan}
             x = particles.position - particles.position.mean(axis=0)
             b = second_moment_axis(x[:, 1], y0, R)
             a_measured = second_moment_axis(x[:, 0], x0, R)

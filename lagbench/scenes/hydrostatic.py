@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..particles import largest_norm
-from .base import SCENES, Setup
+from .base import SCENES, ResultsLayout, Setup
 from .dam_break import FIGURE2_TIMES, SEED_SENSORS, DamBreak
 from .sensors import parse_sensors
 
@@ -50,6 +50,18 @@ class HydrostaticTank:
     sensors: str = SEED_SENSORS
 
     run_defaults = {"t_end": 1.0}
+    results_layout = ResultsLayout(
+        required=("t", "bottom_pressure", "max_drift_l0"),
+        optional={"sensor_*": ("sensor_*_rel_error",)},
+        particle_metrics=("pressure_error_l2",),
+        headline=("bottom_pressure_rel_error", "max_drift_l0"),
+        conventions=(
+            "t in s; bottom_pressure (Pa): the pressure at the floor's face, the intercept of "
+            "a least-squares line p(y) through the fluid of the lowest 3 rows; max_drift_l0: "
+            "the largest displacement of a fluid particle from its start, in spacings; "
+            "sensor_<name> (Pa): wall sensors. Particles (x, y, p) at the end, with x, y on "
+            "lagbench's lattice (the left and floor faces at l0/2), give pressure_error_l2"),
+    )
 
     def tank(self, l0: float) -> DamBreak:
         return DamBreak(
@@ -95,20 +107,22 @@ class HydrostaticTank:
                     / (exact if s.wall == "floor" else config.rho * config.g * (H - s.centre))
                     - 1
                 )
-                for s in parse_sensors(self.sensors)
+                for s in parse_sensors(self.sensors) if f"sensor_{s.name}" in series
             }
-            fluid = particles.fluid
-            depth = geom.floor + H - particles.position[fluid, 1]
-            p_exact = config.rho * config.g * depth
-            p = particles.pressure[fluid]
+            if particles is None:  # a time series alone (another code's results)
+                error_l2 = float("nan")
+            else:
+                fluid = particles.fluid
+                depth = geom.floor + H - particles.position[fluid, 1]
+                p_exact = config.rho * config.g * depth
+                error_l2 = float(np.linalg.norm(particles.pressure[fluid] - p_exact)
+                                 / np.linalg.norm(p_exact))
             return {
                 "bottom_pressure": float(late["bottom_pressure"].mean()),
                 "bottom_pressure_exact": exact,
                 "bottom_pressure_rel_error": float(late["bottom_pressure"].mean() / exact - 1),
                 "max_drift_l0": float(series["max_drift_l0"].max()),
-                "pressure_error_l2": float(
-                    np.linalg.norm(p - p_exact) / np.linalg.norm(p_exact)
-                ),
+                "pressure_error_l2": error_l2,
                 **sensor_errors,
             }
 

@@ -59,7 +59,7 @@ import numpy as np
 
 from ..errors import ConfigError, UnsupportedConfiguration
 from ..particles import FLUID, ParticleSet, lattice
-from .base import SCENES, Setup
+from .base import SCENES, ResultsLayout, Setup
 
 
 def vortex_velocity(x: np.ndarray, U: float) -> np.ndarray:
@@ -93,6 +93,15 @@ class TaylorGreen:
     """The velocity error (relative L2) that counts as spoilt, for ``t_disorder``."""
 
     run_defaults = {"t_end": 0.1, "g": 0.0, "l0": 1 / 32, "dt_max": 0.01}
+    results_layout = ResultsLayout(
+        required=("t", "velocity_error_l2"),
+        optional={"pressure_error_l2": ("pressure_error_l2",)},
+        headline=("velocity_error_l2", "t_disorder"),
+        conventions=(
+            "t in s; velocity_error_l2, pressure_error_l2: the relative L2 errors against "
+            "the exact vortex over all particles (pressure of zero mean) at each row; from a "
+            "time series alone the final errors are its last row's"),
+    )
 
     def refuse(self, config) -> None:
         """Refuse a method this scene cannot carry: clipping a pressure of zero mean."""
@@ -123,7 +132,11 @@ class TaylorGreen:
             return vortex_errors(particles, U, rho)
 
         def metrics(series, particles):
-            errors = vortex_errors(particles, U, rho)
+            if particles is None:  # a time series alone: the errors at its last row
+                errors = {k: float(series[k].iloc[-1]) if k in series else float("nan")
+                          for k in ("velocity_error_l2", "pressure_error_l2")}
+            else:
+                errors = vortex_errors(particles, U, rho)
             spoilt = series["t"][series["velocity_error_l2"] > self.disorder_threshold]
             t_disorder = float(spoilt.iloc[0]) if len(spoilt) else float("nan")
             if not len(spoilt) and errors["velocity_error_l2"] > self.disorder_threshold:
