@@ -27,9 +27,18 @@ def row(method, group, reason="ok", t=1.0, wall=1.0, **values):
 
 def test_bounds_decide_pass_and_fail(tmp_path):
     rows = [
-        row("good", "dam_break l0", front_error_mean_rel=0.094, height_error_mean_rel=0.05),
-        row("bad", "dam_break l0", front_error_mean_rel=0.05,
-            height_error_mean_rel=0.30),  # the height misses
+        # The front is bounded against the converged front, Martin & Moyce shown beside.
+        row("good", "dam_break l0", front_error_mean_rel=0.094, height_error_mean_rel=0.05,
+            front_error_converged=-0.015),
+        row("bad", "dam_break l0", front_error_mean_rel=0.05,  # closer to the experiment
+            height_error_mean_rel=0.05, front_error_converged=-0.06),
+        row("good", "dam_break_pressure", particles_per_height=40, p1_mad_converged=0.11,
+            p1_mad_2_7=0.3),
+        row("bad", "dam_break_pressure", particles_per_height=40, p1_mad_converged=0.12,
+            p1_mad_2_7=0.3),
+        row("a peer", "dam_break_pressure", wall=float("nan"), particles_per_height=40,
+            p1_mad_converged=0.05, p1_mad_2_7=0.4),
+        row("a peer of no column", "peers", wall=float("nan")),
         row("good", "hydrostatic", max_drift_l0=0.09, bottom_pressure_rel_error=-0.013),
         row("bad", "hydrostatic", max_drift_l0=0.25, bottom_pressure_rel_error=0.0),
         row("good", "elliptical_drop", semi_major_axis_rel_error=-0.0032),
@@ -44,17 +53,26 @@ def test_bounds_decide_pass_and_fail(tmp_path):
             reason = "energy_growth" if courant == courant_failing else "ok"
             rows.append(row(method, "stability", reason=reason, courant=courant, radius=2.1))
     card = scorecard_table(pd.DataFrame(rows), tmp_path).set_index("method")
-    assert list(card.index) == ["bad", "good"]  # not presets: in sorted order
+    # Not presets: in sorted order; a row of nothing the scorecard scores is left out.
+    assert list(card.index) == ["a peer", "bad", "good"]
     good, bad = card.loc["good"], card.loc["bad"]
-    assert good["dam break, l0"] == "PASS: front 9.4 %, height 5.0 % (1 s)"
-    assert bad["dam break, l0"].startswith("fail: front 5.0 %, height 30.0 %")
+    assert good["dam break, l0"] == ("PASS: front -1.50 % of converged (9.4 % from M&M), "
+                                     "height 5.0 % (1 s)")
+    assert bad["dam break, l0"].startswith("fail: front -6.00 % of converged (5.0 % from M&M)")
+    # The bound is TrixiParticles' EDAC at H/40 against its own H/400 curve: 0.117.
+    assert good["dam break pressure"] == ("PASS: P1 0.110 from converged (peer 0.117), 0.300 "
+                                          "from Buchner (1 s)")
+    assert bad["dam break pressure"].startswith("fail: P1 0.120")
+    peer = card.loc["a peer"]
+    assert peer["dam break pressure"].endswith("(no run time)")
+    assert peer["bounds met"] == "1 of 1" and peer["run time"] == "-" and peer["hydrostatic"] == ""
     assert good["hydrostatic"].startswith("PASS") and bad["hydrostatic"].startswith("fail")
     assert bad["elliptical drop"] == "fail: pressure_blowup at 0.006 s (1 s)"
     assert good["poisson_mms"] == "PASS: orders 2.00 / 2.00 (4 s)"
     assert bad["poisson_mms"] == "fail: orders 2.00 / 1.00 (4 s)"
     assert good["stability"].startswith("PASS: 2/2 ok at 2.1 l0")
     assert bad["stability"].startswith("fail: 1/2 ok at 2.1 l0")
-    assert good["bounds met"] == "5 of 5" and bad["bounds met"] == "0 of 5"
+    assert good["bounds met"] == "6 of 6" and bad["bounds met"] == "0 of 6"
     assert "dam break, l0/2" not in card.columns  # no such sweep in this study
     assert to_markdown(card.reset_index()).startswith("| method | dam break, l0 |")
 

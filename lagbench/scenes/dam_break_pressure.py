@@ -48,7 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..data.reference import buchner_p1, converged_p1
+from ..data.reference import CONVERGED_P1, buchner_p1, converged_p1, peer_p1
 from ..errors import ConfigError
 from .base import SCENES, ResultsLayout, Setup
 from .sensors import SensorArray, parse_sensors, tank_walls
@@ -216,3 +216,16 @@ def pressure_metrics(t, p, H: float, g: float, rho: float) -> dict[str, float]:
     out["p1_mad_converged"] = mean_abs_difference(
         t_nd, p_nd, converged["t_nd"], converged["p_nd"], COMPARED_CONVERGED)
     return out
+
+
+def peer_mad_converged(particles_per_height: int) -> float:
+    """``p1_mad_converged`` of the converged curve's own scheme at ``particles_per_height``
+    (TrixiParticles' EDAC: 0.117 at 40, 0.049 at 80): how close a converging peer comes at
+    that resolution. NaN where it published no curve."""
+    try:
+        peer = peer_p1(CONVERGED_P1[0], int(particles_per_height))
+    except KeyError:
+        return float("nan")
+    converged = converged_p1()
+    return mean_abs_difference(peer["t_nd"], peer["p_nd"], converged["t_nd"], converged["p_nd"],
+                               COMPARED_CONVERGED)

@@ -278,7 +278,9 @@ def dam_break_figures(table: pd.DataFrame, study_dir: Path, g: float = 9.81) -> 
                 label += f", height {100 * height:.1f} % (τ ≤ 2.5: {100 * window:.1f} %)"
             front_ax.plot(t * math.sqrt(2 * g / L), s["front_x"] / L, label=label)
             height_ax.plot(t * math.sqrt(g / L), s["column_height"] / (2 * L), label=label)
-            centres, peaks = windowed_peak(t, s["p_max"].to_numpy())
+            # Another code's results may carry no p_max (lagbench.peers.score).
+            p_max = s["p_max"].to_numpy() if "p_max" in s else np.full(len(t), np.nan)
+            centres, peaks = windowed_peak(t, p_max)
             line, = p_ax.step(centres, peaks, where="mid", lw=0.6, alpha=0.5,
                               label=f"{label}: p_max")
             for k, column in enumerate(sensor_columns(s)):  # the wall sensors, beside p_max
@@ -286,7 +288,7 @@ def dam_break_figures(table: pd.DataFrame, study_dir: Path, g: float = 9.81) -> 
                 p_ax.step(sensor_centres, sensor_peaks, where="mid", lw=1.0,
                           color=line.get_color(), ls="-" if k == 0 else "--",
                           label=f"{row['label']}: {column}")
-            if row["reason"] == "ok" and len(peaks):
+            if row["reason"] == "ok" and np.isfinite(peaks).any():
                 ok_peak = max(ok_peak, float(np.nanmax(peaks)))
             reached = max(reached, float(t[-1]) if len(t) else 0.0)
         for ax, table_ref, (x, y) in ((front_ax, ref["front"], ("T", "Z")),
@@ -305,7 +307,8 @@ def dam_break_figures(table: pd.DataFrame, study_dir: Path, g: float = 9.81) -> 
         p_ax.axhline(PAPER_PEAK_PA, color="black", ls=":", lw=0.8,
                      label="paper's peak, 21,492 Pa")
         clipped = ok_peak > 0 and any(
-            row["reason"] != "ok" and s["p_max"].max() > 1.3 * max(ok_peak, PAPER_PEAK_PA)
+            row["reason"] != "ok" and "p_max" in s
+            and s["p_max"].max() > 1.3 * max(ok_peak, PAPER_PEAK_PA)
             for row, s in loaded)
         if clipped:
             # A blow-up would flatten every other history: the axis ends above the cases

@@ -19,6 +19,7 @@ from ..output.folder import SUMMARY
 from .cases import Case, expand
 from .executors import Executor
 from .layout import RESULTS, report_stamp, results_stamp, write_study_record
+from .peers import PEERS_DIR, peer_cases, score_peers
 from .progress import StudyProgress, clock
 from .results import earlier_errors, write_results
 from .studyfile import StudySpec
@@ -62,8 +63,11 @@ def run_study(spec: StudySpec, out: Path, executor: Executor, force: bool = Fals
     start = time.perf_counter()
     out = Path(out)
     cases = expand(spec, confirm=confirm)
+    peers = peer_cases(spec, cases)
     executor.check()
-    write_study_record(out, spec, cases)
+    write_study_record(out, spec, cases + [case for case, _ in peers])
+    # Peers first: scoring is cheap, and a bad file must stop the study before any case runs.
+    scored = score_peers(out, peers, force=force)
     todo = [c for c in cases if force or not (out / c.folder / SUMMARY).exists()]
     # Longest first, so that the last case to finish is a short one and no worker idles.
     todo.sort(key=lambda c: c.cost, reverse=True)
@@ -84,15 +88,15 @@ def run_study(spec: StudySpec, out: Path, executor: Executor, force: bool = Fals
     finally:
         meter.close()
         # Even after Ctrl-C the table says what is done: it is read from the folders.
-        table = write_results(out, cases, errors)
+        table = write_results(out, cases + [case for case, _ in peers], errors)
     previous = report_stamp(out)
     wrote = False
-    if report and (todo or previous is None or previous != results_stamp(out)):
+    if report and (todo or scored or previous is None or previous != results_stamp(out)):
         from .report import write_report  # here: the report's imports would slow every run
 
         write_report(out)
         wrote = True
-    reasons = table["reason"]
+    reasons = table[~table["folder"].str.startswith(f"{PEERS_DIR}/")]["reason"]
     return StudyOutcome(
         out=out, total=len(cases), skipped=len(cases) - len(todo),
         ok=int((reasons == "ok").sum()), failed=int((~reasons.isin(["ok", "error",

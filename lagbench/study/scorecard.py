@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ..methods import METHODS
+from ..scenes.dam_break_pressure import peer_mad_converged
 from ..verification.orders import observed_order
 
 TITLE = "Scorecard"
@@ -47,16 +48,39 @@ def _failure(row) -> str:
     return f"{row['reason']} at {float(row['t_reached']):.3g} s"
 
 
+FRONT_BOUND = 0.02
+"""The front at T = 1.98 against the converged front: the spread of the converged models
+(lagbench's kernel, mls2 and Galerkin bases refined to l0/4 within 0.4 % of the limit)."""
+HEIGHT_BOUND = 0.10
+
+
+def _number(row, name: str) -> float:
+    value = pd.to_numeric(row.get(name), errors="coerce")
+    return float(value) if value is not None and pd.notna(value) else float("nan")
+
+
 def _dam_break(group: str) -> Callable[[dict[str, pd.DataFrame], Path], Score]:
     def score(cases, study_dir):
         row = cases[group].iloc[0]
         if row["reason"] != "ok":
             return _failure(row), False
-        front = float(row["front_error_mean_rel"])
-        height = float(row.get("height_error_mean_rel", float("nan")))
-        ok = abs(front) <= 0.10 and abs(height) <= 0.10
-        return f"front {100 * front:.1f} %, height {100 * height:.1f} %", ok
+        converged = _number(row, "front_error_converged")
+        front = _number(row, "front_error_mean_rel")
+        height = _number(row, "height_error_mean_rel")
+        ok = abs(converged) <= FRONT_BOUND and abs(height) <= HEIGHT_BOUND
+        return (f"front {_percent(converged)} of converged ({100 * front:.1f} % from M&M), "
+                f"height {100 * height:.1f} %", ok)
     return score
+
+
+def _pressure(cases, study_dir) -> Score:
+    row = cases["dam_break_pressure"].iloc[0]
+    if row["reason"] != "ok":
+        return _failure(row), False
+    mad = _number(row, "p1_mad_converged")
+    bound = peer_mad_converged(int(_number(row, "particles_per_height")))
+    return (f"P1 {mad:.3f} from converged (peer {bound:.3f}), {_number(row, 'p1_mad_2_7'):.3f}"
+            " from Buchner", bool(mad <= bound))
 
 
 def _hydrostatic(cases, study_dir) -> Score:
@@ -113,13 +137,21 @@ def _stability(cases, study_dir) -> Score:
 
 
 COLUMNS = (
-    Column("dam break, l0", ("dam_break l0",), "ok; front and full-range height within 10 % "
-           "of Martin & Moyce", _dam_break("dam_break l0")),
+    Column("dam break, l0", ("dam_break l0",), "ok; the front at T = 1.98 within 2 % of the "
+           "converged front (Z = 2.667, the Richardson limit of the refinement study's kernel "
+           "series), the residual height within 10 % of Martin & Moyce (Table 6 before a "
+           "reflected wave can return); the front's mean error against Martin & Moyce's "
+           "Table 2 shown", _dam_break("dam_break l0")),
     Column("dam break, l0/2", ("dam_break l0/2",), "the same at l0/2",
            _dam_break("dam_break l0/2")),
+    Column("dam break pressure", ("dam_break_pressure",), "ok; P1's mean absolute difference "
+           "from the converged curve (TrixiParticles EDAC at H/400) over t sqrt(g/H) in "
+           "[2.4, 6.4] no larger than the same peer's at the same resolution (0.117 rho g H "
+           "at H/40); the difference from Buchner's experiment over [2, 7] shown", _pressure),
     Column("hydrostatic", ("hydrostatic",), "ok; drift <= 0.2 l0; bottom pressure within "
-           "2 % of rho g H", _hydrostatic),
-    Column("elliptical drop", ("elliptical_drop",), "ok; semi-major axis within 0.5 %", _drop),
+           "2 % of the exact rho g H", _hydrostatic),
+    Column("elliptical drop", ("elliptical_drop",), "ok; semi-major axis within 0.5 % of the "
+           "exact solution (Monaghan 1994)", _drop),
     Column("poisson_mms", ("poisson_mms",), "order of the L2 error >= 1.5 at jitter 0.2 "
            "(lattice / jitter 0.2 shown)", _poisson),
     Column("taylor_green", ("taylor_green order", "taylor_green survival"), "reaches "
@@ -149,7 +181,7 @@ def scorecard_table(table: pd.DataFrame, study_dir: Path) -> pd.DataFrame | None
     for method in methods:
         mine = table["method"] == method
         row: dict[str, str] = {"method": method}
-        passed, seconds = 0, 0.0
+        passed, scored, seconds = 0, 0, 0.0
         for column in present:
             cases = {name: table[mine & groups.apply(lambda g, n=name: n in g)]
                      for name in column.groups}
@@ -157,12 +189,18 @@ def scorecard_table(table: pd.DataFrame, study_dir: Path) -> pd.DataFrame | None
                 row[column.title] = ""
                 continue
             figure, ok = column.score(cases, study_dir)
-            wall = float(pd.concat(cases.values())["wall_time_s"].astype(float).sum())
-            row[column.title] = f"{'PASS' if ok else 'fail'}: {figure} ({wall:.0f} s)"
+            # A peer's run time is what it was given: none for published results.
+            wall = float(pd.to_numeric(pd.concat(cases.values())["wall_time_s"],
+                                       errors="coerce").sum(min_count=1))
+            timed = f"{wall:.0f} s" if np.isfinite(wall) else "no run time"
+            row[column.title] = f"{'PASS' if ok else 'fail'}: {figure} ({timed})"
             passed += bool(ok)
-            seconds += wall
-        row["bounds met"] = f"{passed} of {len(present)}"
-        row["run time"] = f"{seconds:.0f} s"
+            scored += 1
+            seconds += wall if np.isfinite(wall) else 0.0
+        if not scored:  # a peer of a scene the scorecard has no column for
+            continue
+        row["bounds met"] = f"{passed} of {scored}"
+        row["run time"] = f"{seconds:.0f} s" if seconds else "-"
         rows.append(row)
     return pd.DataFrame(rows)
 

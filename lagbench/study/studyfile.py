@@ -22,6 +22,15 @@ Format (every key other than those listed is refused, with the list of accepted 
     bounds = [{ metric = "error_l2", min_order = 1.8, where = { approximation = "mls2" } }]
                                      # optional: orders its series over l0 must reach
 
+    [[peer]]                         # optional: another code's results, beside the cases
+    name = "PySPH SISPH"
+    scene = "dam_break"
+    file = "../reference_data/peers/pysph/dam_break_sisph.csv"   # relative to this file
+    set = { l0 = 0.0073 }            # what it was made with; also wall_time_s,
+                                     # code_version, machine, particles, sweeps
+    [[peer]]
+    manifests = "../reference_data/peers/*/manifest.toml"   # every manifest it matches
+
 A sweep's cases are the product of its grid with the rows of its zip (either may be
 absent; a sweep with neither is one case: the base). Values are TOML scalars; a strategy
 is a spec string (``"collocation:stabilisation=0.1"``). A nested table is read as dotted
@@ -41,7 +50,7 @@ from typing import Any
 
 from ..errors import ConfigError
 
-TOP_KEYS = ("study", "base", "sweep")
+TOP_KEYS = ("study", "base", "sweep", "peer")
 STUDY_KEYS = ("name", "description", "scenes")
 SWEEP_KEYS = ("name", "scenes", "set", "grid", "zip", "repeats", "seed_key", "bounds")
 BOUND_KEYS = ("metric", "min_order", "where")
@@ -90,6 +99,8 @@ class StudySpec:
     sweeps: tuple[Sweep, ...]
     text: str
     """The file as read, kept with the results so a report can show what was run."""
+    peers: tuple[dict[str, Any], ...] = ()
+    """The ``[[peer]]`` tables as written (lagbench.peers.manifest reads them)."""
 
     def error(self, where: str, message: str) -> StudyFileError:
         return StudyFileError(f"{self.path}: {where}: {message}")
@@ -113,7 +124,8 @@ def parse_study(text: str, path: Path) -> StudySpec:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise fail("not valid TOML", str(exc)) from None
-    _check_keys(data, TOP_KEYS, "top level", fail, "tables [study], [base] and [[sweep]]")
+    _check_keys(data, TOP_KEYS, "top level", fail,
+                "tables [study], [base], [[sweep]] and [[peer]]")
     study = data.get("study", {})
     if not isinstance(study, dict):
         raise fail("study", "must be a table: [study]")
@@ -141,7 +153,10 @@ def parse_study(text: str, path: Path) -> StudySpec:
     for s in sweeps:
         if names.count(s.name) > 1:
             raise fail(s.where, "two sweeps have this name; give each [[sweep]] its own name")
-    return StudySpec(path, name, description, base, tuple(sweeps), text)
+    peers = data.get("peer", [])
+    if not isinstance(peers, list) or not all(isinstance(p, dict) for p in peers):
+        raise fail("peer", "must be an array of tables: write each peer result as [[peer]]")
+    return StudySpec(path, name, description, base, tuple(sweeps), text, tuple(peers))
 
 
 def flatten(table: dict, prefix: str = "") -> dict[str, Any]:
