@@ -150,7 +150,9 @@ def test_section_has_table_figures_and_one_sentence_per_series(tmp_path):
     sentences = [s for s in section["text"].split("\n") if s.startswith("dam_break, ")]
     assert len(sentences) == 2
     assert "front Z at T = 1.98 tends to 2.329" in sentences[0]
-    assert "% from the experiment's 2.33 (scatter ±4 %)" in sentences[0]
+    # The converged answer first, the experiment beside it: 2.329 is 12.7 % behind 2.667.
+    assert ("-12.7 % from the converged 2.667 (Richardson limit, kernel series), -0.0 % from "
+            "the experiment's 2.33 (scatter ±4 %)") in sentences[0]
 
 
 def test_orders_figure_without_any_positive_gci_draws_a_linear_axis(tmp_path):

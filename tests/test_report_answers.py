@@ -90,3 +90,33 @@ def test_dam_break_errors_come_best_front_first_in_percent():
     (float("nan"), "", False), ("ok", "ok", False), (True, "True", False)])
 def test_cells_are_formatted_once_for_both_forms(value, text, number):
     assert cell_text(value) == (text, number)
+
+
+def test_orders_measure_convergence_to_the_converged_front_with_the_experiment_beside():
+    """The refinement report's front at T = 1.98 (reports/dam_break_refinement: kernel 2.624,
+    2.659, 2.665 and Galerkin 2.563, 2.602, 2.656 at l0, l0/2, l0/4) and its errors against
+    Martin & Moyce, which grow as l0 shrinks: against the converged Z = 2.667 the orders
+    are positive, where the slopes against the experiment were -0.08 and -0.18."""
+    from lagbench.study.figures import convergence_series
+
+    fronts = {"kernel": ((2.624, 2.659, 2.665), (0.1176, 0.1280, 0.1320)),
+              "mls1": ((2.563, 2.602, 2.656), (0.0970, 0.1110, 0.1250))}
+    rows = []
+    for base, (z, mm) in fronts.items():
+        for l0, zz, e in zip((0.0073, 0.00365, 0.001825), z, mm, strict=True):
+            label = f"approximation={base}"
+            rows.append({"case": f"{base}-{l0}", "groups": "seed", "scene": "dam_break",
+                         "l0": l0, "reason": "ok", "front_error_mean_rel": e,
+                         "front_error_converged": zz / 2.667 - 1, "label": label,
+                         "group_labels": {"seed": label}, "group_ranks": {"seed": 0}})
+    table = pd.DataFrame(rows)
+    series = convergence_series(table, ["front_error_mean_rel", "front_error_converged"])
+    orders = orders_table(series, None, errors_of).set_index("series")
+    assert set(orders["metric"]) == {"front_error_converged"}
+    np.testing.assert_allclose(orders["order"], [2.21, 1.62], atol=0.01)
+    assert orders.loc["approximation=kernel", "against the experiment, finest"] == (
+        "front_error_mean_rel 0.132 at l0 = 0.001825")
+    against_experiment = [fit_order(table["l0"][k:k + 3].to_numpy(),
+                                    table["front_error_mean_rel"][k:k + 3].to_numpy()).order
+                          for k in (0, 3)]
+    assert max(against_experiment) < 0

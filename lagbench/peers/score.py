@@ -191,8 +191,16 @@ def not_computed(metrics: dict[str, Any], layout: ResultsLayout, series: pd.Data
 def score(scene: str, results: Path, external: External, sets: dict[str, Any] | None = None,
           particles: Path | None = None) -> dict[str, Any]:
     """The summary of ``results`` scored as ``scene`` with ``sets`` (nothing written)."""
-    layout = layout_of(scene)
+    layout_of(scene)  # an unknown or static scene is refused before its configuration
     config = build_config(scene, dict(sets or {}), check_support=False)
+    return score_config(config, results, external, particles)
+
+
+def score_config(config, results: Path, external: External,
+                 particles: Path | None = None) -> dict[str, Any]:
+    """:func:`score` for a configuration already built (lagbench rescore's)."""
+    scene = config.scene
+    layout = layout_of(scene)
     setup = config.scene_object().build(config)
     series = read_series(results, scene)
     final = None
@@ -258,3 +266,9 @@ def score_into(out: Path, scene: str, results: Path, external: External,
     summary = score(scene, results, external, sets, particles)
     write_scored(out, summary, results, particles, force=True)
     return summary
+
+
+def external_of(summary: dict[str, Any]) -> External:
+    told = summary["external"]
+    return External(told["name"], told.get("code_version", ""), told.get("machine", ""),
+                    told.get("wall_time_s"))

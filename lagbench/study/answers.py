@@ -1,7 +1,12 @@
 """The tables a study report opens with: what the study answers, before how.
 
 * :func:`orders_table`: the observed order of each convergence series (error against l0),
-  with the confidence interval of the fit and, where the study file bounds it, pass or fail;
+  with the confidence interval of the fit and, where the study file bounds it, pass or fail.
+  Where a scene reports its error against the answer converged models agree on
+  (:data:`CONVERGED_ERRORS`), that is the error whose order is given, so that the order
+  measures convergence, and the finest case's error against the experiment stands beside
+  it: an order of the error against an experiment that the converged answer itself misses
+  (the front runs 14 % ahead of Martin & Moyce) reads as divergence;
 * :func:`dam_break_table`: each dam-break case's errors against Martin & Moyce (1952).
 
 A *series* is the cases of one sweep that differ only in l0 (and the repeat seed, whose
@@ -65,14 +70,35 @@ def bound_for(bounds: tuple[OrderBound, ...], metric: str, row: pd.Series) -> fl
     return max(found) if found else None
 
 
+CONVERGED_ERRORS = {
+    "front_error_converged": "front_error_mean_rel",
+    "p1_mad_converged": "p1_mad_2_7",
+}
+"""An error against the converged answer, and the same figure's error against the
+experiment (lagbench.scenes.dam_break, dam_break_pressure)."""
+
+
 def primary_metrics(names: list[str], bounds: tuple[OrderBound, ...]) -> list[str]:
-    """The metrics a sweep's orders are tabulated for: the bounded ones, else its first
-    L2 error, else its first error."""
+    """The metrics a sweep's orders are tabulated for: the bounded ones, else its errors
+    against a converged answer, else its first L2 error, else its first error."""
     bounded = [n for n in names if any(b.metric == n for b in bounds)]
     if bounded:
         return bounded
+    converged = [n for n in names if n in CONVERGED_ERRORS]
+    if converged:
+        return converged
     l2 = [n for n in names if n.endswith("error_l2")]
     return l2[:1] or names[:1]
+
+
+def experiment_beside(series: pd.DataFrame, metric: str) -> str:
+    """The finest case's error against the experiment, for a metric of CONVERGED_ERRORS."""
+    partner = CONVERGED_ERRORS.get(metric)
+    if partner is None or partner not in series:
+        return ""
+    finest = series.loc[pd.to_numeric(series["l0"]).idxmin()]
+    value = pd.to_numeric(finest.get(partner), errors="coerce")
+    return "" if pd.isna(value) else f"{partner} {float(value):.4g} at l0 = {finest['l0']:g}"
 
 
 def orders_table(series_by_group, spec: StudySpec | None, errors_of) -> pd.DataFrame:
@@ -99,6 +125,7 @@ def orders_table(series_by_group, spec: StudySpec | None, errors_of) -> pd.DataF
                     "95% interval": "" if math.isnan(fit.low)
                     else f"{fit.low:.2f} to {fit.high:.2f}",
                     "bound": "" if bound is None else f">= {bound:g}", "verdict": verdict,
+                    "against the experiment, finest": experiment_beside(s, metric),
                 })
     return pd.DataFrame(rows)
 

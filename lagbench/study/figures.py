@@ -23,6 +23,7 @@ from ..output.figures import pressure_snapshots_figure
 from ..output.folder import COLLECTION, TIMESERIES
 from ..output.pressure_figures import PAPER_MARK, sensor_columns
 from ..output.snapshots import read_collection
+from .answers import CONVERGED_ERRORS
 
 PAPER_PEAK_PA = 21492.0
 PAPER_PEAK_T = 0.8
@@ -39,7 +40,7 @@ def error_metrics(rows: pd.DataFrame, metrics: list[str]) -> list[str]:
     """Metric columns that are errors (by name) with at least one positive finite value."""
     out = []
     for name in metrics:
-        if "error" not in name:
+        if "error" not in name and name not in CONVERGED_ERRORS:
             continue
         values = errors_of(rows, name)
         if ((values > 0) & np.isfinite(values)).any():

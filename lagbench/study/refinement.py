@@ -17,7 +17,10 @@ limit can be set beside the measurement:
 
 Martin & Moyce's two column sizes differ by about 4 % in the front position: that band is
 drawn around their fronts as the experiment's scatter. Buchner's curve and the seed
-paper's value carry no stated scatter.
+paper's value carry no stated scatter. Beside the experiment stands the answer converged
+models agree on, where one is known: the front at T = 1.98 (Z = 2.667,
+lagbench.data.reference.CONVERGED_FRONT_Z) and P1's figures of TrixiParticles' EDAC at
+H/400 (the ``converged_*`` metrics of dam_break_pressure).
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ..data.reference import martin_moyce
+from ..data.reference import CONVERGED_FRONT_T, CONVERGED_FRONT_Z, martin_moyce
 from ..output.folder import TIMESERIES
 from ..verification.gci import Triplet, verify_finest
 
@@ -51,6 +54,13 @@ class Quantity:
     scatter: float = 0.0
     """The experiment's relative scatter (0: none stated)."""
     source: str = ""
+    converged: float = math.nan
+    """The answer converged models agree on (NaN: none known)."""
+    converged_source: str = ""
+
+
+CONVERGED_FRONT_SOURCE = "Richardson limit, kernel series"
+CONVERGED_P1_SOURCE = "TrixiParticles EDAC H/400"
 
 
 def _at(column: str, scale: Callable[[pd.Series], pd.Series], x: float, unit: float):
@@ -85,7 +95,9 @@ def _quantities() -> dict[str, list[Quantity]]:
     tau = lambda t: t * math.sqrt(G / L)  # noqa: E731
     mm = "Martin & Moyce (1952)"
     dam = [Quantity(f"front Z at T = {T_:.2f}", _at("front_x", T, T_, L),
-                    float(front[front["T"] == T_]["Z"].iloc[0]), FRONT_SCATTER, mm)
+                    float(front[front["T"] == T_]["Z"].iloc[0]), FRONT_SCATTER, mm,
+                    *((CONVERGED_FRONT_Z, CONVERGED_FRONT_SOURCE) if T_ == CONVERGED_FRONT_T
+                      else ()))
            for T_ in (1.98, 2.83)]
     dam += [Quantity(f"height H at tau = {tau_:.2f}", _at("column_height", tau, tau_, 2 * L),
                      float(height[height["tau"] == tau_]["H"].iloc[0]), 0.0, mm)
@@ -95,18 +107,19 @@ def _quantities() -> dict[str, list[Quantity]]:
                      0.0, "seed paper, read from a colour scale")]
     # Buchner's figures are computed like the run's, by the scene (experiment_* metrics).
     pressure = [Quantity(f"P1 {key.replace('_', ' ')}", _metric(f"p1_{key}"), math.nan, 0.0,
-                         "Buchner (2002)")
+                         "Buchner (2002)", math.nan, CONVERGED_P1_SOURCE)
                 for key in ("arrival", "first_peak", "impact_impulse", "mean_3_5", "second_peak")]
     return {"dam_break": dam, "dam_break_pressure": pressure}
 
 
-def _experiment_value(q: Quantity, table: pd.DataFrame) -> float:
-    """The experiment's value, from the cases' own metrics where they carry it."""
+def _experiment_value(q: Quantity, table: pd.DataFrame, prefix: str = "experiment_") -> float:
+    """The experiment's value (``prefix`` ``converged_``: the converged answer's), from the
+    cases' own metrics where they carry it."""
     if q.name.startswith("P1 "):
-        key = "experiment_" + q.name[3:].replace(" ", "_")
+        key = prefix + q.name[3:].replace(" ", "_")
         values = pd.to_numeric(table.get(key, pd.Series(dtype=float)), errors="coerce")
         return float(values.dropna().iloc[0]) if values.notna().any() else math.nan
-    return q.experiment
+    return q.experiment if prefix == "experiment_" else q.converged
 
 
 def series_of(table: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
@@ -182,7 +195,9 @@ def triplets(table: pd.DataFrame, study_dir: Path) -> pd.DataFrame:
                 "h": t.h, "phi": t.phi, "R": t.ratio, "class": t.kind, "order": t.order,
                 "extrapolated": t.extrapolated, "gci_fine_pct": 100 * t.gci_fine,
                 "uncertainty": t.uncertainty, "experiment": _experiment_value(q, table),
-                "experiment_scatter": q.scatter, "source": q.source, "stopped": stopped,
+                "experiment_scatter": q.scatter, "source": q.source,
+                "converged": _experiment_value(q, table, "converged_"),
+                "converged source": q.converged_source, "stopped": stopped,
             })
     return pd.DataFrame(rows)
 
@@ -276,9 +291,11 @@ def verdicts(result: pd.DataFrame) -> str:
         else:
             target = (f"{lead['quantity']} has no limit from these grids (finest "
                       f"{lead['phi'][0]:.4g}, spread ±{lead['uncertainty']:.2g})")
+        value = lead["extrapolated"] if math.isfinite(lead["extrapolated"]) else lead["phi"][0]
+        if math.isfinite(lead.get("converged", math.nan)):
+            target += (f", {100 * (value / lead['converged'] - 1):+.1f} % from the converged "
+                       f"{lead['converged']:.4g} ({lead['converged source']})")
         if math.isfinite(lead["experiment"]):
-            value = lead["extrapolated"] if math.isfinite(lead["extrapolated"]) else \
-                lead["phi"][0]
             target += (f", {100 * (value / lead['experiment'] - 1):+.1f} % from the "
                        f"experiment's {lead['experiment']:.4g}")
             if lead["experiment_scatter"]:

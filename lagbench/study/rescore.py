@@ -41,11 +41,13 @@ class RescoreError(LagbenchError):
 
 
 def run_folders(path: Path) -> list[Path]:
-    """The finished run folders at ``path``: itself, or the cases of a study folder."""
+    """The finished run folders at ``path``: itself, or the cases and peer results of a
+    study folder."""
     path = Path(path)
     if (path / SUMMARY).is_file():
         return [path]
     found = sorted(p.parent for p in path.glob(f"cases/*/{SUMMARY}"))
+    found += sorted(p.parent for p in path.glob(f"peers/*/{SUMMARY}"))
     if not found:
         raise RescoreError(f"{path} holds no finished run ({SUMMARY}) and no study cases "
                            f"(cases/*/{SUMMARY}); give a run folder or a study folder")
@@ -111,8 +113,29 @@ def read_summary(folder: Path) -> dict[str, Any]:
         raise RescoreError(f"{folder}: cannot read its {SUMMARY}: {exc}") from exc
 
 
+def rescored_external(folder: Path, summary: dict[str, Any]) -> dict[str, Any]:
+    """Another code's result (lagbench.peers.score) scored again from the files it keeps:
+    the time series it was scored from and, where given, its particles."""
+    from ..peers.score import PARTICLES, external_of, score_config
+
+    # Its name stands where a method would; the scene's own parameters resolve as a run's.
+    parameters = {k: v for k, v in summary["parameters"].items() if k != "method"}
+    config = rebuild_config({**summary, "parameters": parameters}, folder)
+    particles = folder / PARTICLES
+    try:
+        new = score_config(config, folder / TIMESERIES, external_of(summary),
+                           particles if particles.is_file() else None)
+    except LagbenchError as exc:
+        raise RescoreError(f"{folder}: {exc}") from None
+    # The files it was scored from are the input's, by their hashes then.
+    new["external"]["files"] = summary["external"].get("files", {})
+    return {**new, "rescored_with": versions()}
+
+
 def rescored(folder: Path, summary: dict[str, Any]) -> dict[str, Any]:
     """``summary`` with its metrics recomputed from the folder's files (nothing written)."""
+    if "external" in summary:
+        return rescored_external(folder, summary)
     try:
         series = read_timeseries(folder / TIMESERIES)
     except (OSError, ValueError) as exc:
