@@ -224,3 +224,12 @@ def test_final_particles_give_the_metrics_that_read_them(tmp_path):
     assert full["metrics"]["semi_major_axis_rel_error"] == pytest.approx(0, abs=1e-9)
     assert full["metrics"]["centre_pressure_rel_error"] == pytest.approx(0, abs=1e-9)
     assert full["external"]["not_computed"] == {}
+
+
+def test_the_studies_readme_shows_every_scenes_layout():
+    from pathlib import Path
+
+    from lagbench.peers.score import layout_table
+
+    readme = Path(__file__).resolve().parent.parent / "studies" / "README.md"
+    assert layout_table() in readme.read_text()

@@ -272,3 +272,16 @@ def external_of(summary: dict[str, Any]) -> External:
     told = summary["external"]
     return External(told["name"], told.get("code_version", ""), told.get("machine", ""),
                     told.get("wall_time_s"))
+
+
+def layout_table() -> str:
+    """Every scored scene's layout as a Markdown table (studies/README.md shows it)."""
+    lines = ["| scene | columns it needs | optional columns (what they give) | from the final "
+             "particles | conventions |", "|---|---|---|---|---|"]
+    for scene in scored_scenes():
+        layout = layout_of(scene)
+        optional = "; ".join(f"`{k}` ({', '.join(v)})" for k, v in layout.optional.items())
+        lines.append(f"| `{scene}` | {', '.join(f'`{c}`' for c in layout.required)} | "
+                     f"{optional or '-'} | {', '.join(layout.particle_metrics) or '-'} | "
+                     f"{layout.conventions} |")
+    return "\n".join(lines)
