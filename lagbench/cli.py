@@ -88,11 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"lagbench {_version()}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    run_parser = commands.add_parser(
-        "run", help="run one scene and write its results",
-        description="Run one scene and write its results into a folder.",
-        epilog=RUN_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    run_parser = _command(commands, "run", "run one scene and write its results",
+                          "Run one scene and write its results into a folder.", RUN_EPILOG)
     run_parser.add_argument("scene", metavar="SCENE", help="a scene name (see 'lagbench list')")
     run_parser.add_argument(
         "--method", metavar="NAME",
@@ -156,13 +153,17 @@ exit status:
 """
 
 
+def _command(commands, name: str, summary: str, description: str, epilog: str):
+    """A subcommand whose epilog (output, exit status) keeps its line breaks."""
+    return commands.add_parser(name, help=summary, description=description, epilog=epilog,
+                               formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
 def _add_study_parsers(commands) -> None:
-    study = commands.add_parser(
-        "study", help="run a study file's sweep in parallel, then write its report",
-        description="Run every case of a study file (default: the seed dam-break study) "
-                    "and write results.csv, report.html and report.pdf.",
-        epilog=STUDY_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    study = _command(
+        commands, "study", "run a study file's sweep in parallel, then write its report",
+        "Run every case of a study file (default: the seed dam-break study) and write "
+        "results.csv, report.html and report.pdf.", STUDY_EPILOG)
     study.add_argument("file", nargs="?", type=Path, metavar="FILE",
                        help=f"a study file (default: {DEFAULT_STUDY})")
     study.add_argument("--out", type=Path, metavar="DIR", help="study folder")
@@ -211,12 +212,10 @@ exit status: 0 scored, 2 bad input (the file and the column or row are named)
 
 
 def _add_score_parser(commands) -> None:
-    score = commands.add_parser(
-        "score", help="score another code's results with a scene's metrics",
-        description="Score another code's time series with lagbench's metrics of SCENE, "
-                    "computed by the same code as a lagbench run's.",
-        epilog=SCORE_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    score = _command(
+        commands, "score", "score another code's results with a scene's metrics",
+        "Score another code's time series with lagbench's metrics of SCENE, computed by the "
+        "same code as a lagbench run's.", SCORE_EPILOG)
     score.add_argument("scene", metavar="SCENE", help="a scene name (see 'lagbench list')")
     score.add_argument("file", type=Path, metavar="FILE", help="the results, a CSV")
     score.add_argument("--out", type=Path, metavar="DIR", required=True,
