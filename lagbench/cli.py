@@ -24,6 +24,7 @@ from .config import STRATEGY_FAMILIES, RunConfig, build_config
 from .errors import ConfigError, FailureReason, LagbenchError, failure_table
 from .methods import DEFAULT_METHOD, METHODS
 from .output.folder import SUMMARY, RunFolder
+from .peers.command import SCORE_EPILOG, add_score_arguments, run_score
 from .registry import spec_text
 from .scenes import SCENES
 from .simulation import RunResult, run
@@ -115,7 +116,12 @@ def build_parser() -> argparse.ArgumentParser:
     run_parser.set_defaults(handler=_run)
 
     _add_study_parsers(commands)
-    _add_score_parser(commands)
+    score_parser = _command(
+        commands, "score", "score another code's results with a scene's metrics",
+        "Score another code's time series with lagbench's metrics of SCENE, computed by the "
+        "same code as a lagbench run's.", SCORE_EPILOG)
+    add_score_arguments(score_parser)
+    score_parser.set_defaults(handler=lambda args: run_score(args, parse_sets(args.sets)))
 
     list_parser = commands.add_parser(
         "list", help="list scenes, run parameters and strategies",
@@ -195,67 +201,6 @@ def _add_study_parsers(commands) -> None:
     )
     rescore.add_argument("dir", type=Path, metavar="DIR", help="a run folder or a study folder")
     rescore.set_defaults(handler=_rescore)
-
-
-SCORE_EPILOG = """\
-input: a CSV with the columns of lagbench's timeseries.csv that the scene's metrics read,
-in SI units, a row per output time, t strictly increasing (studies/README.md lists each
-scene's columns and conventions); other columns are ignored.
-
-output (in --out): summary.json (the scene's metrics, marked external, with the name,
-version, machine and wall time given; not_computed: why a metric is NaN), timeseries.csv
-(the columns read) and particles.csv (with --particles). A folder holding a finished run
-is not overwritten without --force.
-
-exit status: 0 scored, 2 bad input (the file and the column or row are named)
-"""
-
-
-def _add_score_parser(commands) -> None:
-    score = _command(
-        commands, "score", "score another code's results with a scene's metrics",
-        "Score another code's time series with lagbench's metrics of SCENE, computed by the "
-        "same code as a lagbench run's.", SCORE_EPILOG)
-    score.add_argument("scene", metavar="SCENE", help="a scene name (see 'lagbench list')")
-    score.add_argument("file", type=Path, metavar="FILE", help="the results, a CSV")
-    score.add_argument("--out", type=Path, metavar="DIR", required=True,
-                       help="the run folder to write")
-    score.add_argument("--name", help="the code's name, shown where a method's would be "
-                                      "(default: the file's stem)")
-    score.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="sets",
-                       help="a scene or run parameter the results were made with, as for "
-                            "'lagbench run' (l0, particles_per_height, ...)")
-    score.add_argument("--particles", type=Path, metavar="FILE",
-                       help="the fluid particles at the end (x, y, p; u, v), for the "
-                            "metrics that read them")
-    score.add_argument("--code-version", default="", metavar="TEXT",
-                       help="the code and its version, e.g. 'PySPH 1.0b2'")
-    score.add_argument("--machine", default="", metavar="TEXT",
-                       help="where the code ran")
-    score.add_argument("--wall-time", type=float, metavar="SECONDS",
-                       help="the code's run time on that machine")
-    score.add_argument("--force", action="store_true",
-                       help="replace the results of an earlier run in DIR")
-    score.set_defaults(handler=_score)
-
-
-def _score(args: argparse.Namespace) -> int:
-    from .peers.score import External, score_into
-
-    if args.wall_time is not None and not (math.isfinite(args.wall_time)
-                                           and args.wall_time >= 0):
-        raise ConfigError(f"--wall-time must be a number of seconds >= 0, got {args.wall_time}")
-    external = External(args.name or args.file.stem, args.code_version, args.machine,
-                        args.wall_time)
-    summary = score_into(args.out, args.scene, args.file, external, parse_sets(args.sets),
-                         args.particles, force=args.force)
-    shown = ", ".join(f"{k} = {v:.4g}" for k, v in summary["metrics"].items()
-                      if isinstance(v, int | float) and not isinstance(v, bool))
-    nan = len(summary["external"]["not_computed"])
-    print(f"{external.name} scored as {args.scene} (external): {shown}"
-          + (f"; {nan} metric(s) not computed (summary.json says why)" if nan else "")
-          + f"; results in {args.out}")
-    return EXIT_OK
 
 
 def _default_study() -> Path:
