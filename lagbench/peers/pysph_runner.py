@@ -26,10 +26,10 @@ conventions:
 ``p_max``
     The largest fluid pressure (Pa).
 ``sensor_<name>`` (dam break, hydrostatic tank)
-    lagbench's wall sensors (``lagbench/sensors.py``): the mean over 9 points at the centres
-    of 9 equal parts of the segment on the wall face of a Wendland C2 weighted linear
-    least-squares fit p = a + b . (x - x_s) / r through the fluid pressures within
-    r = 2.1 dx, read at the point (a); the Shepard average where fewer than 3 particles are
+    lagbench's wall sensors (``lagbench/scenes/sensors.py``): the mean over 9 points at the
+    centres of 9 equal parts of the segment on the wall face of a Wendland C2 weighted
+    linear least-squares fit p = a + b . (x - x_s) / r through the fluid pressures within r
+    = 2.1 dx, read at the point (a); the Shepard average where fewer than 3 particles are
     near or the normal matrix's condition number is 1e8 or more; 0 where none is near.
 ``sensor_p1`` (dam_break_pressure)
     De Courcy et al. (2024) / TrixiParticles.jl's reading (reference_data/README.md): the
