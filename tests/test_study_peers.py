@@ -69,6 +69,13 @@ def test_peers_are_rows_beside_the_cases_of_their_scene_and_resolution(tmp_path)
     summary = json.loads((out / x["folder"] / "summary.json").read_text())
     assert summary["external"]["code_version"] == "X 2.0"
     assert summary["external"]["machine"] == "laptop"
+    # The comparison figure: one panel (the dam break), the peers beside the methods.
+    from lagbench.study.peer_figures import peer_figures
+    from lagbench.study.report import report_data
+
+    (caption, figure), = peer_figures(report_data(out).table)
+    labels = figure.axes[0].get_legend_handles_labels()[1]
+    assert len(figure.axes) == 1 and {"Martin & Moyce", "at_rest"} <= set(labels)
     # Rescored from the files the folder keeps: the same metrics.
     before = {f: json.loads((out / f / "summary.json").read_text())["metrics"]
               for f in table["folder"] if f.startswith("peers/")}

@@ -28,7 +28,9 @@ class ResultsLayout:
         Metrics computed from the particles at the end of the run: NaN from a time series
         alone.
     headline : tuple of str
-        The scene's figures: a file from which none of them can be computed is refused.
+        The scene's figures: a file from which none of them can be computed is refused. The
+        first is its error against the converged or exact answer, the one a comparison
+        with other codes draws.
     conventions : str
         What each column means: units, where x is measured from, what the front is.
     """

@@ -108,7 +108,7 @@ class DamBreak:
         required=("t", "front_x", "column_height"),
         optional={"p_max": ("p_max_overall", "t_p_max_overall"),
                   "sensor_*": ("sensor_peak_075_085", "sensor_*_max")},
-        headline=("front_error_mean_rel", "front_error_converged", "height_error_mean_rel"),
+        headline=("front_error_converged", "front_error_mean_rel", "height_error_mean_rel"),
         conventions=(
             "t in s from the release; front_x (m): the leading edge, from the left wall's "
             "face, the largest x of a fluid particle attached to the bulk (at least 3 fluid "

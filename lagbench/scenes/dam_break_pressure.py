@@ -84,7 +84,7 @@ class DamBreakPressure:
     results_layout = ResultsLayout(
         required=("t", "sensor_p1"),
         optional={"n_removed": ("particles_removed",)},
-        headline=("p1_arrival", "p1_mean_3_5", "p1_mad_2_7", "p1_mad_converged"),
+        headline=("p1_mad_converged", "p1_arrival", "p1_mean_3_5", "p1_mad_2_7"),
         conventions=(
             "t in s from the release (the curve is taken to start at p = 0 at t = 0); "
             "sensor_p1 (Pa): the pressure on the right wall's segment 1.8-10.2 mm above the "

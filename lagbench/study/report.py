@@ -49,6 +49,7 @@ from .layout import (
     STUDY_COPY,
     read_study_record,
 )
+from .peer_figures import peer_figures
 from .refinement import refinement_section
 from .results import metric_columns, write_results
 from .scorecard import TITLE, scorecard_table, scorecard_text
@@ -149,6 +150,10 @@ convergence_section = figures_section(
 work_precision_section = figures_section(
     "Error against run time", "Which choice is accurate for its cost: each finished case's "
     "error against its wall time.", lambda d: work_precision_figures(d.table, d.metrics))
+peers_section = figures_section(
+    "Beside other codes", "Other codes' results (the study's [[peer]] tables), scored by "
+    "the same metrics, against run time beside the study's methods.",
+    lambda d: peer_figures(d.table))
 dam_break_section = figures_section(
     "Dam break", "The seed paper's dam break against Martin & Moyce (1952), its pressure "
     "history, and its particles.",
@@ -210,8 +215,8 @@ def verification_sections(data: ReportData) -> list[Section]:
 
 SECTIONS: list[SectionBuilder] = [
     scorecard_section, orders_section, dam_break_errors_section, convergence_section,
-    work_precision_section, dam_break_section, verification_sections, stability_section,
-    provenance_section, cases_section,
+    work_precision_section, peers_section, dam_break_section, verification_sections,
+    stability_section, provenance_section, cases_section,
 ]
 """The report's sections in order: answers first, the full case table last."""
 
