@@ -122,8 +122,11 @@ def expand_peers(entries: tuple[dict[str, Any], ...], base: Path) -> list[PeerRe
                 out.extend(read_manifest(Path(path)))
         else:
             out.append(peer_result(raw, base, where))
-    names = [p.name for p in out]
-    for name in names:
-        if names.count(name) > 1:
-            raise ConfigError(f"two peer results are named {name!r}; give each its own name")
+    # One name may stand for a code on several scenes (one row of a scorecard), not twice
+    # on the same scene and parameters.
+    keys = [(p.name, p.scene, sorted(p.set.items())) for p in out]
+    for key in keys:
+        if keys.count(key) > 1:
+            raise ConfigError(f"two peer results of {key[1]} with the same parameters are "
+                              f"named {key[0]!r}; give each its own name")
     return out
