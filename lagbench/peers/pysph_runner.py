@@ -28,8 +28,8 @@ conventions:
 ``sensor_<name>`` (dam break, hydrostatic tank)
     lagbench's wall sensors (``lagbench/scenes/sensors.py``): the mean over 9 points at the
     centres of 9 equal parts of the segment on the wall face of a Wendland C2 weighted
-    linear least-squares fit p = a + b . (x - x_s) / r through the fluid pressures within r
-    = 2.1 dx, read at the point (a); the Shepard average where fewer than 3 particles are
+    linear least-squares fit p = a + b . (x - x_s) / r through the fluid pressures within
+    r = 2.1 dx, read at the point (a); the Shepard average where fewer than 3 particles are
     near or the normal matrix's condition number is 1e8 or more; 0 where none is near.
 ``sensor_p1`` (dam_break_pressure)
     De Courcy et al. (2024) / TrixiParticles.jl's reading (reference_data/README.md): the
@@ -54,16 +54,18 @@ conventions:
 Scheme set-up (explicit here, nothing taken from PySPH's example scripts): h = hdx dx,
 mass = rho0 dx^2, a fixed time step, set once in ``configure_scheme``:
 
-- ``wcsph``: PySPH's WCSPHScheme (Tait, gamma 7, Monaghan artificial viscosity, XSPH,
-  dynamic wall particles with the Hughes & Graham correction), cubic spline, hdx 1.3,
-  dt = 0.25 h / c0.
+- ``wcsph``: PySPH's WCSPHScheme (Tait, gamma 7, Monaghan artificial viscosity alpha 0.1,
+  XSPH, continuity density, dynamic wall particles with the Hughes & Graham correction; no
+  delta-SPH, no tensile correction), cubic spline, hdx 1.3, dt = 0.25 h / c0,
+  c0 = 10 U (1400 m/s in the drop).
 - ``edac``: EDACScheme without background pressure (free-surface form), clamped wall
-  pressure, quintic spline, hdx 1.0, dt = 0.25 h / c0.
+  pressure, artificial viscosity alpha 0.1, quintic spline, hdx 1.0, dt = 0.25 h / c0,
+  c0 = 10 U.
 - ``sisph``: SISPHScheme (Muta et al. 2020) with its GTVF, the symmetric pressure gradient
-  and the Hughes-Graham wall pressure (inviscid, without them it blew up at t = 0.15 s),
-  artificial viscosity alpha 0.05, pressure iterations to a tolerance of 0.01, quintic
-  spline, hdx 1.3,
-  dt = 0.125 h / U, U the scene's velocity scale.
+  and the Hughes-Graham wall pressure (without them and without artificial viscosity the
+  dam break blew up near t = 0.15 s), artificial viscosity alpha 0.05, pressure iterations
+  to a tolerance of 0.01, quintic spline, hdx 1.3, dt = 0.125 h / U, U the scene's velocity
+  scale (sqrt(2 g 0.292) for the seed dam break).
 - ``iisph``: IISPHScheme (Ihmsen et al. 2014), cubic spline, hdx 1.3, a fixed dt.
 
 The weakly compressible schemes start from the scene's initial pressure (hydrostatic in a
@@ -312,8 +314,7 @@ class Observer:
         from scipy.spatial import cKDTree
 
         case, tank, dx = self.case, self.case.tank, self.case.dx
-        order = np.argsort(fluid.gid)
-        x, y, p = fluid.x[order], fluid.y[order], fluid.p[order]
+        x, y, p = fluid.x, fluid.y, fluid.p
         xy = np.column_stack([x, y])
         row = {"t": t, "p_max": float(p.max())}
         if case.scene == "elliptical_drop":
@@ -335,12 +336,14 @@ class Observer:
             if np.unique(y[band]).size >= 2:
                 intercept = float(np.polyfit(y[band] - tank.floor, p[band], 1)[1])
             row["bottom_pressure"] = intercept
-            row["max_drift_l0"] = float(np.hypot(x - self.x0, y - self.y0).max() / dx)
+            # Each particle's own start, carried with it (PySPH's serial gids are unset).
+            moved = np.hypot(x - fluid.x_start, y - fluid.y_start)
+            row["max_drift_l0"] = float(moved.max() / dx)
         if case.scene == "dam_break_pressure":
             outside = ((x < tank.left_face) | (x > tank.right_face) | (y < tank.floor)
                        | (y > tank.floor + tank.wall_rows * dx))
             row["n_removed"] = int(outside.sum())
-            volume = fluid.m[order] / fluid.rho[order]
+            volume = fluid.m / fluid.rho
             row["sensor_p1"] = p1_sensor(self.sensors["sensor_p1"], xy, p, volume, case.h)
         else:
             for name, points in self.sensors.items():
@@ -424,6 +427,9 @@ def build_application(case: Case, output_dir: str):
                                            rho=np.full(len(xs), RHO0))
                 arrays.append(solid)
             self.scheme.setup_properties(arrays)
+            # Added after the scheme's clean-up of properties, which would drop them.
+            fluid.add_property("x_start", data=fluid.x.copy())
+            fluid.add_property("y_start", data=fluid.y.copy())
             self.initial_pressure(arrays, p)
             self.observer = Observer(c, fluid.x, fluid.y)
             return arrays
@@ -477,10 +483,9 @@ def write_csv(path: str, columns: list[str], rows: list[dict[str, float]]) -> No
 
 
 def write_particles(path: str, fluid) -> None:
-    """The fluid particles at the end, in creation order: x0, y0 are lagbench's start."""
-    order = np.argsort(fluid.gid)
-    names = ["x", "y", "u", "v", "p", "rho", "m"]
-    data = np.column_stack([getattr(fluid, n)[order] for n in names])
+    """The fluid particles at the end; ``x_start``, ``y_start`` are each one's start."""
+    names = ["x_start", "y_start", "x", "y", "u", "v", "p", "rho", "m"]
+    data = np.column_stack([getattr(fluid, n) for n in names])
     np.savetxt(path, data, delimiter=",", header=",".join(names), comments="")
 
 
