@@ -229,3 +229,14 @@ def test_series_are_named_by_what_differs_between_the_refined_ones():
     # A case at one resolution is named by all that differs among the scene's cases.
     assert [label for _, label, group in series if len(group) == 1] == [
         "approximation=kernel, beta=0.9", "approximation=kernel, beta=0.97"]
+
+
+def test_a_parameter_another_scene_sets_leaves_every_case_in_a_series():
+    """In a scorecard the dam_break_pressure cases have no jitter (NaN, poisson_mms's): each
+    is still a series of its own."""
+    from lagbench.study.refinement import series_of
+
+    rows = [{"scene": "dam_break_pressure", "method": m, "jitter": float("nan"), "l0": 0.015,
+             "status": "ok"} for m in ("at_rest", "paper")]
+    assert [label for _, label, _ in series_of(pd.DataFrame(rows))] == [
+        "method=at_rest", "method=paper"]

@@ -91,6 +91,9 @@ def primary_metrics(names: list[str], bounds: tuple[OrderBound, ...]) -> list[st
     return l2[:1] or names[:1]
 
 
+BESIDE = "against the experiment, finest"
+
+
 def experiment_beside(series: pd.DataFrame, metric: str) -> str:
     """The finest case's error against the experiment, for a metric of CONVERGED_ERRORS."""
     partner = CONVERGED_ERRORS.get(metric)
@@ -125,9 +128,12 @@ def orders_table(series_by_group, spec: StudySpec | None, errors_of) -> pd.DataF
                     "95% interval": "" if math.isnan(fit.low)
                     else f"{fit.low:.2f} to {fit.high:.2f}",
                     "bound": "" if bound is None else f">= {bound:g}", "verdict": verdict,
-                    "against the experiment, finest": experiment_beside(s, metric),
+                    BESIDE: experiment_beside(s, metric),
                 })
-    return pd.DataFrame(rows)
+    table = pd.DataFrame(rows)
+    if BESIDE in table and not table[BESIDE].astype(bool).any():
+        table = table.drop(columns=[BESIDE])  # no series has an error against a converged answer
+    return table
 
 
 def dam_break_table(table: pd.DataFrame) -> pd.DataFrame:

@@ -134,8 +134,11 @@ def series_of(table: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
     fixed = [k for k in parameters if k not in RESOLUTION_KEYS]
     out = []
     for scene, rows in table.groupby("scene", sort=False):
+        # dropna=False: a parameter the scene's cases leave unset (NaN, as another scene's
+        # jitter in a scorecard) must not drop them from every series.
         groups = [group for _, group in rows.groupby(
-            [rows[k].astype(str) for k in fixed] or [np.zeros(len(rows))], sort=False)]
+            [rows[k].astype(str) for k in fixed] or [np.zeros(len(rows))], sort=False,
+            dropna=False)]
         refined = [group for group in groups if group["l0"].nunique() > 1]
         varying = _varying(fixed, rows)
         varying_refined = _varying(fixed, pd.concat(refined)) if refined else varying
