@@ -107,7 +107,11 @@ def test_a_lagbench_runs_own_time_series_scores_what_the_run_scored(dam_break_ru
     run = json.loads((dam_break_run / "summary.json").read_text())
     summary = scored(tmp_path, "dam_break", str(dam_break_run / "timeseries.csv"),
                      "--set", "l0=0.0146")
-    assert summary["metrics"] == run["metrics"]
+    # The scene's metrics are the run's; the run's budgets (lagbench.budgets) read columns
+    # and particles of its own, which another code's file does not carry.
+    assert summary["metrics"] == {key: run["metrics"][key] for key in summary["metrics"]}
+    budgets = ("volume_", "energy_", "collision_energy", "shifting_energy", "clipping_energy")
+    assert all(key.startswith(budgets) for key in set(run["metrics"]) - set(summary["metrics"]))
     assert math.isfinite(run["metrics"]["front_error_mean_rel"])
     # The run ended at 0.65 s, before the seed paper's window of 0.75-0.85 s.
     assert list(summary["external"]["not_computed"]) == ["sensor_peak_075_085"]
@@ -121,7 +125,7 @@ def test_the_round_trip_holds_for_the_wall_pressure_too(tmp_path):
     run = json.loads((out / "summary.json").read_text())
     summary = scored(tmp_path, "dam_break_pressure", str(out / "timeseries.csv"),
                      "--set", "particles_per_height=8")
-    assert summary["metrics"] == run["metrics"]
+    assert summary["metrics"] == {key: run["metrics"][key] for key in summary["metrics"]}
 
 
 def bad_files(tmp_path):
