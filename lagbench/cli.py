@@ -1,5 +1,6 @@
 """The ``lagbench`` command line: ``lagbench run SCENE``, ``lagbench study [FILE]``,
-``lagbench report DIR``, ``lagbench list`` and ``lagbench orders``.
+``lagbench report DIR``, ``lagbench score SCENE FILE``, ``lagbench list`` and
+``lagbench orders``.
 
 Every bad input is reported as one line, ``lagbench: error: <message>``, with exit status 2
 and no traceback. A simulation that fails numerically is not an input error: its results
@@ -23,6 +24,7 @@ from .config import STRATEGY_FAMILIES, RunConfig, build_config
 from .errors import ConfigError, FailureReason, LagbenchError, failure_table
 from .methods import DEFAULT_METHOD, METHODS
 from .output.folder import SUMMARY, RunFolder
+from .peers.command import SCORE_EPILOG, add_score_arguments, run_score
 from .registry import spec_text
 from .scenes import SCENES
 from .simulation import RunResult, run
@@ -87,11 +89,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"lagbench {_version()}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    run_parser = commands.add_parser(
-        "run", help="run one scene and write its results",
-        description="Run one scene and write its results into a folder.",
-        epilog=RUN_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    run_parser = _command(commands, "run", "run one scene and write its results",
+                          "Run one scene and write its results into a folder.", RUN_EPILOG)
     run_parser.add_argument("scene", metavar="SCENE", help="a scene name (see 'lagbench list')")
     run_parser.add_argument(
         "--method", metavar="NAME",
@@ -117,6 +116,12 @@ def build_parser() -> argparse.ArgumentParser:
     run_parser.set_defaults(handler=_run)
 
     _add_study_parsers(commands)
+    score_parser = _command(
+        commands, "score", "score another code's results with a scene's metrics",
+        "Score another code's time series with lagbench's metrics of SCENE, computed by the "
+        "same code as a lagbench run's.", SCORE_EPILOG)
+    add_score_arguments(score_parser)
+    score_parser.set_defaults(handler=lambda args: run_score(args, parse_sets(args.sets)))
 
     list_parser = commands.add_parser(
         "list", help="list scenes, run parameters and strategies",
@@ -154,13 +159,17 @@ exit status:
 """
 
 
+def _command(commands, name: str, summary: str, description: str, epilog: str):
+    """A subcommand whose epilog (output, exit status) keeps its line breaks."""
+    return commands.add_parser(name, help=summary, description=description, epilog=epilog,
+                               formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
 def _add_study_parsers(commands) -> None:
-    study = commands.add_parser(
-        "study", help="run a study file's sweep in parallel, then write its report",
-        description="Run every case of a study file (default: the seed dam-break study) "
-                    "and write results.csv, report.html and report.pdf.",
-        epilog=STUDY_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    study = _command(
+        commands, "study", "run a study file's sweep in parallel, then write its report",
+        "Run every case of a study file (default: the seed dam-break study) and write "
+        "results.csv, report.html and report.pdf.", STUDY_EPILOG)
     study.add_argument("file", nargs="?", type=Path, metavar="FILE",
                        help=f"a study file (default: {DEFAULT_STUDY})")
     study.add_argument("--out", type=Path, metavar="DIR", help="study folder")

@@ -150,7 +150,9 @@ def test_section_has_table_figures_and_one_sentence_per_series(tmp_path):
     sentences = [s for s in section["text"].split("\n") if s.startswith("dam_break, ")]
     assert len(sentences) == 2
     assert "front Z at T = 1.98 tends to 2.329" in sentences[0]
-    assert "% from the experiment's 2.33 (scatter ±4 %)" in sentences[0]
+    # The converged answer first, the experiment beside it: 2.329 is 12.7 % behind 2.667.
+    assert ("-12.7 % from the converged 2.667 (Richardson limit, kernel series), -0.0 % from "
+            "the experiment's 2.33 (scatter ±4 %)") in sentences[0]
 
 
 def test_orders_figure_without_any_positive_gci_draws_a_linear_axis(tmp_path):
@@ -232,3 +234,14 @@ def test_series_are_named_by_what_differs_between_the_refined_ones():
     # A case at one resolution is named by all that differs among the scene's cases.
     assert [label for _, label, group in series if len(group) == 1] == [
         "approximation=kernel, beta=0.9", "approximation=kernel, beta=0.97"]
+
+
+def test_a_parameter_another_scene_sets_leaves_every_case_in_a_series():
+    """In a scorecard the dam_break_pressure cases have no jitter (NaN, poisson_mms's): each
+    is still a series of its own."""
+    from lagbench.study.refinement import series_of
+
+    rows = [{"scene": "dam_break_pressure", "method": m, "jitter": float("nan"), "l0": 0.015,
+             "status": "ok"} for m in ("at_rest", "paper")]
+    assert [label for _, label, _ in series_of(pd.DataFrame(rows))] == [
+        "method=at_rest", "method=paper"]

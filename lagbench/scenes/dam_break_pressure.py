@@ -57,9 +57,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..data.reference import buchner_p1, converged_p1
+from ..data.reference import CONVERGED_P1, buchner_p1, converged_p1, peer_p1
 from ..errors import ConfigError
-from .base import SCENES, Setup
+from .base import SCENES, ResultsLayout, Setup
 from .sensors import Reading, SensorArray, parse_sensors, tank_walls
 from .tank import TankGeometry
 
@@ -97,6 +97,17 @@ class DamBreakPressure:
     """Points along a sensor's segment."""
 
     run_defaults = {"t_end": T_END_ND / math.sqrt(G / 0.6)}
+    results_layout = ResultsLayout(
+        required=("t", "sensor_p1"),
+        optional={"n_removed": ("particles_removed",)},
+        headline=("p1_mad_converged", "p1_arrival", "p1_mean_3_5", "p1_mad_2_7"),
+        conventions=(
+            "t in s from the release (the curve is taken to start at p = 0 at t = 0); "
+            "sensor_p1 (Pa): the pressure on the right wall's segment 1.8-10.2 mm above the "
+            "floor's face, the sensor's own average (lagbench and TrixiParticles: the mean "
+            "of 10 kernel interpolations of the fluid pressure, clipped at zero, along it); "
+            "n_removed: fluid particles that left the tank"),
+    )
 
     def run_values(self) -> dict[str, float]:
         """l0 = height / particles_per_height"""
@@ -129,7 +140,8 @@ class DamBreakPressure:
 
         def metrics(series, particles):
             out = {}
-            for name in names:
+            # Another code's results (lagbench score) may carry P1 alone.
+            for name in (n for n in names if f"sensor_{n}" in series):
                 figures = pressure_metrics(series["t"], series[f"sensor_{name}"], H, config.g,
                                            config.rho)
                 if name == "p1":
@@ -137,7 +149,8 @@ class DamBreakPressure:
                 else:
                     out.update({f"{name}_{k[3:]}": v for k, v in figures.items()
                                 if k.startswith("p1_")})
-            out["particles_removed"] = int(series["n_removed"].iloc[-1])
+            out["particles_removed"] = (int(series["n_removed"].iloc[-1])
+                                        if "n_removed" in series else float("nan"))
             return out
 
         return Setup(
@@ -226,3 +239,16 @@ def pressure_metrics(t, p, H: float, g: float, rho: float) -> dict[str, float]:
     out["p1_mad_converged"] = mean_abs_difference(
         t_nd, p_nd, converged["t_nd"], converged["p_nd"], COMPARED_CONVERGED)
     return out
+
+
+def peer_mad_converged(particles_per_height: int) -> float:
+    """``p1_mad_converged`` of the converged curve's own scheme at ``particles_per_height``
+    (TrixiParticles' EDAC: 0.117 at 40, 0.049 at 80): how close a converging peer comes at
+    that resolution. NaN where it published no curve."""
+    try:
+        peer = peer_p1(CONVERGED_P1[0], int(particles_per_height))
+    except KeyError:
+        return float("nan")
+    converged = converged_p1()
+    return mean_abs_difference(peer["t_nd"], peer["p_nd"], converged["t_nd"], converged["p_nd"],
+                               COMPARED_CONVERGED)
