@@ -1,5 +1,6 @@
-"""The PySPH adapter (lagbench/peers/pysph_runner.py): its geometry is lagbench's, particle
-for particle, and (where PySPH is installed) a short run scores through lagbench score.
+"""The PySPH adapter (lagbench/peers/pysph_runner.py, its cases in pysph_cases.py): its
+geometry is lagbench's, particle for particle, and (where PySPH is installed) a short run
+scores through lagbench score.
 
 PySPH is not a dependency of lagbench; the test that runs it skips where it is absent."""
 
@@ -11,13 +12,14 @@ import numpy as np
 import pytest
 
 from lagbench.config import build_config
+from lagbench.peers import pysph_cases as cases
 from lagbench.peers import pysph_runner as runner
 from lagbench.scenes.tank import TankGeometry
 
 
 @pytest.mark.parametrize("scene", ["dam_break", "hydrostatic", "dam_break_pressure"])
 def test_the_adapters_tanks_are_lagbenchs_particle_for_particle(scene):
-    case = runner.make_case(scene, runner.SCHEMES[scene][0], None)
+    case = cases.make_case(scene, cases.SCHEMES[scene][0], None)
     config = build_config(scene)
     particles = config.scene_object().build(config).particles
     fluid = particles.position[particles.fluid]
