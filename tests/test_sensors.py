@@ -3,12 +3,10 @@ hydrostatic field it must reproduce."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
+from lagbench.cli import main
 from lagbench.config import build_config
 from lagbench.errors import ConfigError
 from lagbench.particles import FLUID, ParticleSet, lattice
@@ -74,16 +72,14 @@ def test_bad_default_readings_are_refused(default, message):
     ("dam_break_pressure", ["sensors=x:right:0.006:0.0084", "sensor_support=0"]),
     ("dam_break_pressure", ["sensors=x:right:0.006:0.0084:kernel:2:0"]),
 ])
-def test_cli_refuses_a_bad_sensor_in_one_line(tmp_path, scene, settings):
+def test_cli_refuses_a_bad_sensor_in_one_line(tmp_path, capsys, scene, settings):
+    # In process: tests/test_cli.py runs `python -m lagbench` on bad input end to end.
     out = tmp_path / "run"
     sets = [arg for setting in settings for arg in ("--set", setting)]
-    proc = subprocess.run(
-        [sys.executable, "-m", "lagbench", "run", scene, *sets, "--out", str(out)],
-        capture_output=True, text=True,
-    )
-    assert proc.returncode == 2
-    assert len(proc.stderr.strip().splitlines()) == 1 and "sensor 'x'" in proc.stderr
-    assert proc.stderr.startswith("lagbench: error: ")
+    assert main(["run", scene, *sets, "--out", str(out)]) == 2
+    stderr = capsys.readouterr().err
+    assert len(stderr.strip().splitlines()) == 1 and "sensor 'x'" in stderr
+    assert stderr.startswith("lagbench: error: ")
     assert not out.exists()
 
 

@@ -238,6 +238,7 @@ def test_a_killed_study_restarts_losing_and_repeating_nothing(tmp_path):
         assert not list((out / folder).rglob(".*.part"))
 
 
+@pytest.mark.slow  # a LocalCluster's start-up: about 10 s
 def test_the_dask_executor_runs_a_study_on_a_local_cluster(tmp_path):
     pytest.importorskip("distributed")
     from distributed import LocalCluster
