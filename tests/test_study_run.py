@@ -313,6 +313,7 @@ def test_snapshots_read_back_as_written(tmp_path):
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
 
 
+@pytest.mark.slow  # a study interrupted mid-case: about 7 s
 def test_ctrl_c_stops_the_running_cases_at_once_and_keeps_the_table(tmp_path):
     # Cases of several seconds: the interrupt lands while they run.
     path = write(tmp_path, TINY.replace("t_end = 0.02", "t_end = 1.0")
@@ -338,6 +339,7 @@ def test_ctrl_c_stops_the_running_cases_at_once_and_keeps_the_table(tmp_path):
     assert "not_run" in set(table.reason)
 
 
+@pytest.mark.slow  # a two-case study: about 7 s
 def test_a_case_the_method_cannot_carry_is_a_failed_case_not_a_bad_file(tmp_path):
     """A radius below the base's minimum: `lagbench run` refuses it (exit 2), a study
     records it as `failed: unsupported` and runs the rest; a rerun leaves it alone."""
