@@ -56,6 +56,7 @@ def kill_when(process: subprocess.Popen, pattern: str, where: Path, timeout: flo
     process.stderr.close()
 
 
+@pytest.mark.slow  # a run in a subprocess, killed and resumed: about 4 s
 def test_a_run_killed_and_resumed_equals_the_uninterrupted_run(tmp_path):
     killed = tmp_path / "killed"
     process = lagbench_process(["run", *DAM, *EVERY_FEW_STEPS, "--quiet", "--out",

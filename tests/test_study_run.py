@@ -71,6 +71,7 @@ set = { beta = 0.9 }
     return path, out, code
 
 
+@pytest.mark.slow  # the mixed study: about 15 s, shared with the report tests
 def test_a_study_runs_every_case_and_tabulates_it(mixed_study):
     _, out, code = mixed_study
     assert code == 1  # one case raised: reported, and the study still finished
@@ -144,6 +145,7 @@ def _pdf_pages(path: Path) -> int:
     return len(re.findall(rb"/Type\s*/Page\b(?!s)", path.read_bytes()))
 
 
+@pytest.mark.slow  # the mixed study
 def test_the_report_embeds_valid_figures_and_has_pages_per_section(mixed_study):
     _, out, _ = mixed_study
     text = (out / "report.html").read_text()
@@ -177,6 +179,7 @@ def test_the_report_embeds_valid_figures_and_has_pages_per_section(mixed_study):
     assert len(re.findall(rb"/Subtype\s*/Image", pdf)) == len(images)
 
 
+@pytest.mark.slow  # the mixed study, its report drawn again: about 8 s
 def test_report_regenerates_without_running_and_shows_only_sections_with_data(
         tmp_path, capsys):
     path = write(tmp_path, TINY + "[[sweep]]\ngrid = { beta = [0.9, 0.95] }\n")
@@ -273,6 +276,7 @@ def test_progress_counts_cases_and_stays_quiet_off_a_terminal():
     assert quiet.getvalue() == ""
 
 
+@pytest.mark.slow  # spawned workers: about 4 s
 def test_local_workers_get_one_blas_thread_each(tmp_path, monkeypatch):
     """The environment a spawned worker starts with: OMP/OpenBLAS/MKL threads = 1, and the
     parent's own environment restored afterwards."""
