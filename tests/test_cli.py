@@ -30,6 +30,7 @@ def assert_one_line_error(err: str) -> None:
     assert "Traceback" not in err
 
 
+@pytest.mark.slow  # a run in a subprocess: about 4 s
 def test_python_m_lagbench_runs_a_scene(tmp_path):
     done = lagbench("run", "hydrostatic", *FAST, cwd=tmp_path)
     assert done.returncode == 0, done.stderr

@@ -55,6 +55,7 @@ def write_study(tmp_path, manifests="peers/*/manifest.toml"):
     return path
 
 
+@pytest.mark.slow  # a study with peers: about 3 s
 def test_peers_are_rows_beside_the_cases_of_their_scene_and_resolution(tmp_path):
     out = tmp_path / "out"
     outcome = run_study(load_study(write_study(tmp_path)), out, InProcess(), progress=False,
