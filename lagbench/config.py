@@ -77,6 +77,10 @@ class RunConfig:
     collision_distance: float = 0.8
     """Pairs closer than this (in l0) collide inelastically after each step; 0 is off."""
     collision_restitution: float = 0.2
+    collision_pairs: str = "all"
+    """Which close pairs collide: ``all`` (fluid-fluid and fluid-wall) or ``wall`` (a fluid
+    particle and a wall particle only: a guard against wall penetration that leaves the
+    fluid's own dynamics to the pressure)."""
     checkpoint_every: float = 60.0
     """Seconds of wall time between the checkpoints a run into a folder writes (for
     ``--resume``); it changes when files are written, never a number of the run."""
@@ -129,6 +133,9 @@ class RunConfig:
 OPERATIONAL_KEYS = ("checkpoint_every", "volume_limit")
 """Run parameters that change how a run is carried out or reported, never what it computes
 (``volume_limit`` only sets when the summary warns)."""
+
+COLLISION_PAIRS = ("all", "wall")
+"""The accepted values of ``collision_pairs``."""
 
 POSITIVE_KEYS = (
     "l0", "radius", "courant", "dt_max", "dt_min", "t_end", "rho", "p_limit", "energy_limit",
@@ -202,6 +209,9 @@ def _validate_numbers(config: RunConfig) -> None:
         raise ConfigError(f"dt_min ({config.dt_min}) must be below dt_max ({config.dt_max})")
     if config.g < 0:
         raise ConfigError(f"g must be >= 0 (m/s^2), got {config.g}")
+    if config.collision_pairs not in COLLISION_PAIRS:
+        raise ConfigError(f"collision_pairs must be one of {', '.join(COLLISION_PAIRS)}, "
+                          f"got {config.collision_pairs!r}")
 
 
 def _resolve_strategies(

@@ -39,6 +39,8 @@ class StepContext:
         Laplacian hands clouds with fewer than a fraction of it to the kernel row).
     dt : float
         The step (s); 0 for a static solve.
+    dt_max : float
+        The method's largest step (s, ``RunConfig.dt_max``); 0 for a static solve.
     rows : numpy.ndarray or None
         Per particle, whether the caller uses its Laplacian row (None: every row).
     forced_kernel_rows : numpy.ndarray or None
@@ -53,6 +55,7 @@ class StepContext:
     l0: float
     lattice_count: int
     dt: float = 0.0
+    dt_max: float = 0.0
     rows: np.ndarray | None = None
     forced_kernel_rows: np.ndarray | None = None
     fit_every_row: bool = False

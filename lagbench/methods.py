@@ -50,6 +50,18 @@ The presets, each the reading of its sources written out in full (every key of
     is a sound speed of 31.6 m/s: 1.75e-6 1/Pa on the seed tank, 1e-9 1/Pa on the drop.
 ``at_rest_mach_ecs``
     ``at_rest_mach`` with the error-compensating source.
+``sph_shifted``
+    ``at_rest_moment_shifted`` with SPH operators in the projection, as incompressible SPH
+    writes it (Cummins & Rudman 1999; Lind et al. 2012): the Laplacian of Morris et al.
+    (1997) on every row and the symmetric gradient (its pair terms push every pair apart
+    where the pressure is positive), and collisions only between a fluid and a wall particle
+    closer than 0.7 l0 (``collision_pairs = "wall"``), a guard against wall penetration at
+    the impact; the fluid's own pairs never collide. The mixed source weights the volume
+    error by gamma (dt / dt_max)^2 (``fixed_rate``), so that its correction per unit time,
+    and the pressure it takes, does not grow as the step shrinks. Alpha, the extrapolated
+    walls and the shifting are those of ``at_rest_moment_shifted``. The
+    symmetric gradient is not exact for a constant pressure near the free surface, so a
+    column at rest drifts (reports/scorecard).
 ``divergence_quartic``
     Incompressible pressure (eq. 19, no alpha: alpha p would swamp the Laplacian term at
     MPa pressures) with the divergence source b = -dt div u* (the mixed source at gamma =
@@ -83,6 +95,10 @@ smoothed particle hydrodynamics. J. Comput. Phys. 231, 7057-7075 (extrapolated w
 Monaghan, J. J. (1994). Simulating free surface flows with SPH. J. Comput. Phys. 110,
 399-406 (the elliptical drop the ``divergence_quartic`` choices answer; the Mach number
 of ``at_rest_mach``).
+Morris, J. P., Fox, P. J. & Zhu, Y. (1997). Modeling low Reynolds number incompressible
+flows using SPH. J. Comput. Phys. 136, 214-226 (the SPH Laplacian of ``sph_shifted``).
+Cummins, S. J. & Rudman, M. (1999). An SPH projection method. J. Comput. Phys. 152,
+584-607 (SPH operators in a projection scheme).
 Khayyer, A. & Gotoh, H. (2011). Enhancement of stability and accuracy of the moving
 particle semi-implicit method. J. Comput. Phys. 230, 3093-3118 (the error-compensating
 source of ``at_rest_ecs``).
@@ -101,6 +117,7 @@ STRATEGY_KEYS = (
 )
 METHOD_KEYS = STRATEGY_KEYS + (
     "radius", "courant", "beta", "alpha", "collision_distance", "collision_restitution",
+    "collision_pairs",
 )
 """The run keys a method sets and a scene's ``run_defaults`` may not."""
 
@@ -127,7 +144,8 @@ _PAPER = {
     "gradient": "mps", "pressure": "alpha:clip_negative=false", "free_surface": "beta",
     "walls": "mps:wall_rows=approximation", "solver": "auto", "source": "density",
     "density_weight": "mps", "radius": 2.1, "courant": 0.2, "beta": 0.95, "alpha": 1e-6,
-    "collision_distance": 0.0, "collision_restitution": 0.2, "shifting": "none",
+    "collision_distance": 0.0, "collision_restitution": 0.2, "collision_pairs": "all",
+    "shifting": "none",
 }
 _REMEDIED = {
     **_PAPER, "laplacian": "collocation:kernel_below=0.85", "walls": "mps:wall_rows=kernel",
@@ -143,6 +161,11 @@ _AT_REST_MOMENT_SHIFTED = {**_AT_REST_MOMENT, "shifting": "lind"}
 _AT_REST_ECS = {**_AT_REST_MOMENT_SHIFTED, "source": "error_compensating"}
 _AT_REST_MACH = {**_AT_REST_MOMENT_SHIFTED, "pressure": "alpha_mach"}
 _AT_REST_MACH_ECS = {**_AT_REST_MACH, "source": "error_compensating"}
+_SPH_SHIFTED = {
+    **_AT_REST_MOMENT_SHIFTED, "approximation": "sph", "laplacian": "collocation",
+    "gradient": "sph", "source": "mixed:gamma=0.05,fixed_rate=true",
+    "collision_distance": 0.7, "collision_pairs": "wall",
+}
 _DIVERGENCE_QUARTIC = {
     **_REMEDIED, "pressure": "incompressible", "source": "mixed:gamma=0", "gradient": "mls",
     "collision_distance": 0.0, "density_weight": "quartic", "radius": 3.1,
@@ -188,6 +211,11 @@ METHODS: dict[str, Method] = {m.name: m for m in (
            _AT_REST_MACH_ECS,
            ("Idelsohn, Storti & Oñate 2001", "Monaghan 1994", "Khayyer & Gotoh 2011",
             "Adami et al. 2012", "Lee et al. 2011", "Marrone et al. 2010", "Lind et al. 2012")),
+    Method("sph_shifted", "at_rest_moment_shifted with the SPH Laplacian and symmetric "
+           "gradient, the volume error corrected at a fixed rate per unit time, and "
+           "collisions only with the walls, from 0.7 l0", _SPH_SHIFTED,
+           ("Idelsohn, Storti & Oñate 2001", "Cummins & Rudman 1999", "Morris et al. 1997",
+            "Tanaka & Masunaga 2010", "Adami et al. 2012", "Lind et al. 2012")),
     Method("divergence_quartic", "incompressible, divergence source, least-squares "
            "gradient, no collisions, quartic number density at radius 3.1 l0",
            _DIVERGENCE_QUARTIC, ("Idelsohn, Storti & Oñate 2001", "Tanaka & Masunaga 2010")),

@@ -165,7 +165,7 @@ class Stepper:
         cloud = pairs.subset(self.carriers[pairs.j] & self.has_row[pairs.i])
         rows = self.walls.laplacian_rows(ps, surface)
         context = StepContext(
-            cloud, self.l0, self.lattice_count, dt=dt, rows=rows,
+            cloud, self.l0, self.lattice_count, dt=dt, dt_max=cfg.dt_max, rows=rows,
             forced_kernel_rows=self.kernel_rows, fit_every_row=self.source.uses_operators,
         )
         ops, stencil, kernel_rows = pressure_stencil(self.approximation, self.laplacian, context)
@@ -211,7 +211,7 @@ class Stepper:
         energy_before = self.budget.energy(ps)
         collide(
             ps, self.l0, dt, cfg.collision_distance, cfg.collision_restitution, self.setup.box,
-            candidates,
+            candidates, walls_only=cfg.collision_pairs == "wall",
         )
         if self.setup.box is not None:
             ps.position[rows_f] = wrap(ps.position[rows_f], self.setup.box)

@@ -42,11 +42,11 @@ def beta_surface(pairs, weight, beta=0.95, l0=L0, **params):
     )
 
 
-def step_context(pairs, l0=L0, dt=0.0):
+def step_context(pairs, l0=L0, dt=0.0, dt_max=0.0):
     """A StepContext on ``pairs`` (all rows used), its lattice count from the MPS weight."""
     from lagbench.context import StepContext
     from lagbench.strategies.approximation import Calibration
     from lagbench.strategies.weights import WEIGHTS
 
     calib = Calibration.of_lattice(pairs.rij.shape[1], l0, pairs.radius, WEIGHTS.resolve("mps"))
-    return StepContext(pairs, l0, calib.neighbours, dt=dt)
+    return StepContext(pairs, l0, calib.neighbours, dt=dt, dt_max=dt_max)

@@ -53,3 +53,21 @@ def test_candidates_from_an_earlier_list_collide_as_a_fresh_search(seed):
 def test_no_candidates_when_the_particles_moved_too_far():
     pairs = find_neighbors(_particles(4).position, 0.105)
     assert collision_candidates(pairs, 0.04, 0.04) is None
+
+
+def test_wall_only_collisions_leave_fluid_pairs_alone():
+    l0 = 0.05
+    # An approaching fluid pair and a fluid particle approaching a wall particle, each
+    # 0.5 l0 apart, far from each other.
+    position = np.array([[0.0, 0.0], [0.5 * l0, 0.0], [1.0, 0.0], [1.0 + 0.5 * l0, 0.0]])
+    velocity = np.array([[1.0, 0.0], [-1.0, 0.0], [1.0, 0.0], [0.0, 0.0]])
+    kind = np.array([FLUID, FLUID, FLUID, WALL])
+    every = ParticleSet(position.copy(), velocity.copy(), kind, np.array([-1, -1, -1, 0]))
+    walls = _copy(every)
+    assert collide(every, l0, 1e-3, 0.8, 0.2) == 2
+    assert collide(walls, l0, 1e-3, 0.8, 0.2, walls_only=True) == 1
+    # The fluid pair keeps its velocities; the particle at the wall is stopped to 0.2 of
+    # its approach speed, as in a collision of all pairs.
+    np.testing.assert_array_equal(walls.velocity[:2], velocity[:2])
+    np.testing.assert_allclose(walls.velocity[2], every.velocity[2], rtol=1e-15)
+    assert every.velocity[0, 0] < 1.0

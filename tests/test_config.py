@@ -79,6 +79,7 @@ def test_solid_particles_lie_on_the_fluid_lattice(seed_config):
         ({"approximation": "kernel", "radius": 1.0}, ["too small", "'kernel'", "1.1"]),
         ({"approximation": "mls1"}, ["collocation", "kernel or mls2"]),
         ({"dt_max": 1e-9}, ["dt_min", "dt_max"]),
+        ({"collision_pairs": "fluid"}, ["collision_pairs", "all, wall", "'fluid'"]),
     ],
     ids=lambda v: "-".join(f"{k}={v[k]}" for k in v) if isinstance(v, dict) else None,
 )

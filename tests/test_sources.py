@@ -100,3 +100,32 @@ def test_mach_alpha_refuses_a_mach_number_outside_zero_one(spec):
 def test_mach_alpha_refuses_a_scene_without_a_pressure_scale():
     with pytest.raises(ConfigError, match="positive pressure scale"):
         PRESSURE_EQUATIONS.resolve("alpha_mach").compressibility_for(np.zeros(3), 0.0)
+
+
+@pytest.mark.parametrize("ratio", [1.0, 0.5, 0.1])
+def test_fixed_rate_mixed_source_weights_the_volume_error_by_the_step_squared(cloud, ratio):
+    """With ``fixed_rate`` the volume error enters with gamma (dt / dt_max)^2, so that
+    gamma e / dt^2, the correction per unit time, is gamma e / dt_max^2 whatever the
+    step; the divergence and equation-of-state terms are those of a mixed source with that
+    weight, to round-off."""
+    x, pairs, ops = cloud
+    rng = np.random.default_rng(5)
+    n_star = N0 * (1 + rng.uniform(-0.05, 0.05, len(x)))
+    u_star = rng.normal(0.0, 1.0, size=x.shape)
+    previous = rng.uniform(0.0, 1e3, len(x))
+    dt, alpha, gamma = DT * ratio, 1e-6, 0.05
+    fixed = SOURCES.resolve(f"mixed:gamma={gamma},fixed_rate=true")
+    context = step_context(pairs, L0, dt, dt_max=DT)
+    assert fixed.weight(context) == pytest.approx(gamma * ratio**2, rel=1e-15)
+    plain = SOURCES.resolve(f"mixed:gamma={gamma * ratio**2}")
+    np.testing.assert_allclose(
+        fixed.rhs(context, n_star, N0, ops, u_star, alpha, previous),
+        plain.rhs(context, n_star, N0, ops, u_star, alpha, previous), rtol=1e-13, atol=1e-16)
+    # The weight per unit time, gamma (dt/dt_max)^2 / dt^2, does not depend on the step.
+    assert fixed.weight(context) / dt**2 == pytest.approx(gamma / DT**2, rel=1e-13)
+
+
+def test_fixed_rate_is_the_plain_weight_in_a_static_solve(cloud):
+    _, pairs, _ = cloud
+    fixed = SOURCES.resolve("mixed:gamma=0.05,fixed_rate=true")
+    assert fixed.weight(step_context(pairs, L0, 0.0)) == 0.05

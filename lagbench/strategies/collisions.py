@@ -39,12 +39,14 @@ def collision_candidates(
 def collide(
     ps: ParticleSet, l0: float, dt: float, distance: float, restitution: float,
     box: np.ndarray | None = None, candidates: tuple[np.ndarray, np.ndarray] | None = None,
+    walls_only: bool = False,
 ) -> int:
     """Apply collisions in place; return how many pairs collided. ``box``: periodic lengths
     (pairs across the box faces collide too, with the minimum-image normal).
     ``candidates``: pairs (i, j), i < j, known to hold every pair now closer than
     ``distance`` x l0 (the stepper's neighbour list, when no particle has moved far since
-    it was built); without them a fresh search is made."""
+    it was built); without them a fresh search is made. ``walls_only``: only pairs of a
+    fluid and a solid particle collide."""
     if distance <= 0:
         return 0
     if candidates is None:
@@ -52,9 +54,12 @@ def collide(
         upper = pairs.i < pairs.j
         candidates = pairs.i[upper], pairs.j[upper]
     i, j = candidates
+    fluid = ps.kind == FLUID
+    if walls_only:
+        mixed = fluid[i] != fluid[j]
+        i, j = i[mixed], j[mixed]
     if len(i) == 0:
         return 0
-    fluid = ps.kind == FLUID
     du, hits = collision_impulses(
         np.asarray(i, dtype=np.int64), np.asarray(j, dtype=np.int64), fluid, ps.position,
         ps.velocity, periodic_lengths(box),

@@ -94,6 +94,13 @@ class MixedSource:
     ----------
     gamma : float
         Weight of the volume error, in [0, 1].
+    fixed_rate : bool
+        Weight it by gamma (dt / dt_max)^2 instead: a fixed gamma corrects a fraction gamma
+        of the volume error every step, and the pressure that takes, gamma e* rho / dt^2 on
+        the scale of the Laplacian term, grows as the step shrinks (a finer lattice, a
+        smaller Courant number). With the weight (dt / dt_max)^2 the correction is gamma /
+        dt_max^2 per unit time whatever the step: a relaxation time dt_max / sqrt(gamma),
+        4.5 ms at the defaults, and its pressure vanishes like l0^2 as the lattice refines.
 
     References
     ----------
@@ -102,15 +109,24 @@ class MixedSource:
     """
 
     gamma: float = 0.05
+    fixed_rate: bool = False
     uses_operators = True
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.gamma <= 1.0:
             raise ConfigError(f"mixed source gamma must lie in [0, 1], got {self.gamma}")
 
+    def weight(self, context: StepContext) -> float:
+        """The weight of the volume error this step (``fixed_rate``: gamma (dt/dt_max)^2,
+        at most 1)."""
+        if not self.fixed_rate or context.dt_max <= 0:
+            return self.gamma
+        return min(1.0, self.gamma * (context.dt / context.dt_max) ** 2)
+
     def rhs(self, context, n_star, n0, ops, u_star, alpha, previous_pressure):
-        rate = -context.dt * ops.apply_divergence(u_star) + self.gamma * compression(n_star, n0)
-        return rate + (1.0 - self.gamma) * alpha * previous_pressure
+        gamma = self.weight(context)
+        rate = -context.dt * ops.apply_divergence(u_star) + gamma * compression(n_star, n0)
+        return rate + (1.0 - gamma) * alpha * previous_pressure
 
 
 @SOURCES.register("error_compensating")
