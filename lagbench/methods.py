@@ -56,7 +56,9 @@ The presets, each the reading of its sources written out in full (every key of
     (1997) on every row and the symmetric gradient (its pair terms push every pair apart
     where the pressure is positive), and collisions only between a fluid and a wall particle
     closer than 0.7 l0 (``collision_pairs = "wall"``), a guard against wall penetration at
-    the impact; the fluid's own pairs never collide. The mixed source weights the volume
+    the impact; the fluid's own pairs never collide. The radius is 3.0 l0 (h = 1.5 l0 for
+    the Wendland kernel, where the SPH operators' lattice error is small; at 2.1 l0 P1's
+    noise is half as large again). The mixed source weights the volume
     error by gamma (dt / dt_max)^2 (``fixed_rate``), so that its correction per unit time,
     and the pressure it takes, does not grow as the step shrinks. Alpha, the extrapolated
     walls and the shifting are those of ``at_rest_moment_shifted``. The
@@ -163,7 +165,7 @@ _AT_REST_MACH = {**_AT_REST_MOMENT_SHIFTED, "pressure": "alpha_mach"}
 _AT_REST_MACH_ECS = {**_AT_REST_MACH, "source": "error_compensating"}
 _SPH_SHIFTED = {
     **_AT_REST_MOMENT_SHIFTED, "approximation": "sph", "laplacian": "collocation",
-    "gradient": "sph", "source": "mixed:gamma=0.05,fixed_rate=true",
+    "gradient": "sph", "source": "mixed:gamma=0.05,fixed_rate=true", "radius": 3.0,
     "collision_distance": 0.7, "collision_pairs": "wall",
 }
 _DIVERGENCE_QUARTIC = {
@@ -212,8 +214,8 @@ METHODS: dict[str, Method] = {m.name: m for m in (
            ("Idelsohn, Storti & Oñate 2001", "Monaghan 1994", "Khayyer & Gotoh 2011",
             "Adami et al. 2012", "Lee et al. 2011", "Marrone et al. 2010", "Lind et al. 2012")),
     Method("sph_shifted", "at_rest_moment_shifted with the SPH Laplacian and symmetric "
-           "gradient, the volume error corrected at a fixed rate per unit time, and "
-           "collisions only with the walls, from 0.7 l0", _SPH_SHIFTED,
+           "gradient at radius 3.0 l0, the volume error corrected at a fixed rate per unit "
+           "time, and collisions only with the walls, from 0.7 l0", _SPH_SHIFTED,
            ("Idelsohn, Storti & Oñate 2001", "Cummins & Rudman 1999", "Morris et al. 1997",
             "Tanaka & Masunaga 2010", "Adami et al. 2012", "Lind et al. 2012")),
     Method("divergence_quartic", "incompressible, divergence source, least-squares "
