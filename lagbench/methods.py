@@ -63,7 +63,8 @@ The presets, each the reading of its sources written out in full (every key of
     and the pressure it takes, does not grow as the step shrinks. Alpha, the extrapolated
     walls and the shifting are those of ``at_rest_moment_shifted``. The
     symmetric gradient is not exact for a constant pressure near the free surface, so a
-    column at rest drifts (reports/scorecard).
+    column at rest drifts (4.2 l0 in 1 s on the hydrostatic tank;
+    reports/wall_pressure_methods).
 ``divergence_quartic``
     Incompressible pressure (eq. 19, no alpha: alpha p would swamp the Laplacian term at
     MPa pressures) with the divergence source b = -dt div u* (the mixed source at gamma =
