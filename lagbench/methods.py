@@ -57,8 +57,8 @@ The presets, each the reading of its sources written out in full (every key of
     where the pressure is positive), and collisions only between a fluid and a wall particle
     closer than 0.7 l0 (``collision_pairs = "wall"``), a guard against wall penetration at
     the impact; the fluid's own pairs never collide. The radius is 3.0 l0 (h = 1.5 l0 for
-    the Wendland kernel, where the SPH operators' lattice error is small; at 2.1 l0 P1's
-    noise is half as large again). The mixed source weights the volume
+    the Wendland kernel), chosen by P1's noise, which needs no reference curve: 0.23 ρgH
+    at H/40, against 0.32 at 2.1 l0. The mixed source weights the volume
     error by gamma (dt / dt_max)^2 (``fixed_rate``), so that its correction per unit time,
     and the pressure it takes, does not grow as the step shrinks. Alpha, the extrapolated
     walls and the shifting are those of ``at_rest_moment_shifted``. The
