@@ -20,7 +20,9 @@ FAST = ["--set", "l0=0.0146", "--set", "approximation=kernel", "--set", "t_end=0
 def lagbench(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "lagbench", *args], cwd=cwd, capture_output=True, text=True,
-        timeout=60,
+        # A guard against a hang, not a timing: in a fresh installation the subprocess may
+        # compile loops for a thread count the tests have not used (over a minute).
+        timeout=900,
     )
 
 
