@@ -117,11 +117,11 @@ class MixedSource:
             raise ConfigError(f"mixed source gamma must lie in [0, 1], got {self.gamma}")
 
     def weight(self, context: StepContext) -> float:
-        """The weight of the volume error this step (``fixed_rate``: gamma (dt/dt_max)^2,
-        at most 1)."""
+        """The weight of the volume error this step (``fixed_rate``: gamma (dt/dt_max)^2;
+        the step never exceeds dt_max, so the weight never exceeds gamma)."""
         if not self.fixed_rate or context.dt_max <= 0:
             return self.gamma
-        return min(1.0, self.gamma * (context.dt / context.dt_max) ** 2)
+        return self.gamma * (context.dt / context.dt_max) ** 2
 
     def rhs(self, context, n_star, n0, ops, u_star, alpha, previous_pressure):
         gamma = self.weight(context)
