@@ -1,5 +1,5 @@
 """Budgets of a run: the fluid's volume and mechanical energy, and the energy that the
-collisions, the particle shifting and the clipping of negative pressures change.
+collisions, the particle shifting, the clipping of negative pressures and a viscosity change.
 
 Volume
 ------
@@ -58,6 +58,8 @@ face). The energy scale of the relative figures is E_k + E_p at the start. Per s
   change and the position change it makes);
 - ``energy_shifting``: E after the shifting minus E before it (the shifted positions'
   potential energy and the carried velocities' kinetic energy);
+- ``energy_viscosity``: E_k of the predictor u* with the viscous term minus without it
+  (strategies/viscosity.py; zero without a viscosity);
 - ``energy_clipping``: E at the end of step V-VI with the clipped pressure minus E with the
   pressure as solved, the same u* and the same gradient operator (a second gradient, taken
   only on a step that clipped anything):
@@ -89,7 +91,7 @@ VOLUME_EVERY = 10
 MAX_NODES = 50_000_000
 """Largest grid (a splash thrown far from the tank): beyond it the volume is NaN."""
 BUDGET_COLUMNS = ("volume", "energy_kinetic", "energy_potential", "energy_collisions",
-                  "energy_shifting", "energy_clipping")
+                  "energy_shifting", "energy_clipping", "energy_viscosity")
 """The budget columns of the time series (StepRecord fields)."""
 
 
@@ -161,11 +163,16 @@ class Budget:
         kinetic = 0.5 * float((uc**2).sum() - (ur**2).sum())
         return self.mass * (kinetic - dt * float(((uc - ur) @ self.gravity).sum()))
 
+    def kinetic_change(self, before: np.ndarray, after: np.ndarray, rows) -> float:
+        """E_k of the velocities ``after`` minus E_k of ``before``, over the fluid rows."""
+        return 0.5 * self.mass * float((after[rows] ** 2).sum() - (before[rows] ** 2).sum())
+
     def record(self, particles: ParticleSet, before_collisions: float,
-               after_collisions: float, clipping: float) -> dict[str, float]:
+               after_collisions: float, clipping: float,
+               viscosity: float = 0.0) -> dict[str, float]:
         """The budget fields of a StepRecord for the state at the end of a step, from E
-        before and after its collisions (the shifting came after them) and its clipping's
-        change."""
+        before and after its collisions (the shifting came after them), its clipping's
+        change and its viscosity's."""
         self.steps += 1
         kinetic, potential = self.energies(particles)
         due = self.steps % VOLUME_EVERY == 0
@@ -173,7 +180,7 @@ class Budget:
                 "energy_kinetic": kinetic, "energy_potential": potential,
                 "energy_collisions": after_collisions - before_collisions,
                 "energy_shifting": kinetic + potential - after_collisions,
-                "energy_clipping": clipping}
+                "energy_clipping": clipping, "energy_viscosity": viscosity}
 
 
 def signed_largest(values: np.ndarray) -> float:
@@ -209,6 +216,7 @@ def budget_metrics(series, budget: Budget, particles: ParticleSet,
         "collision_energy_removed": float(-series["energy_collisions"].sum() / scale),
         "shifting_energy_change": float(series["energy_shifting"].sum() / scale),
         "clipping_energy_change": float(series["energy_clipping"].sum() / scale),
+        "viscous_energy_change": float(series["energy_viscosity"].sum() / scale),
     }
     worst = out["volume_rel_error_max"]
     if np.isfinite(worst) and abs(worst) > volume_limit:

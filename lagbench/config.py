@@ -28,6 +28,7 @@ from .strategies.pressure.mach import AlphaFromMach  # noqa: F401  (registers al
 from .strategies.shifting import SHIFTING, NoShifting, Shifting
 from .strategies.solver.solvers import SOLVERS, AutoSolver, Solver
 from .strategies.source import SOURCES, DensitySource, Source
+from .strategies.viscosity import VISCOSITY, Inviscid, Viscosity
 from .strategies.walls import WALL_MODELS, MPSWalls, WallModel
 from .strategies.weights import WEIGHTS, MPSWeight, Weight
 
@@ -42,6 +43,7 @@ STRATEGY_FAMILIES = {
     "source": SOURCES,
     "density_weight": WEIGHTS,
     "shifting": SHIFTING,
+    "viscosity": VISCOSITY,
 }
 
 
@@ -94,6 +96,7 @@ class RunConfig:
     source: Source = DensitySource()
     density_weight: Weight = MPSWeight()
     shifting: Shifting = NoShifting()
+    viscosity: Viscosity = Inviscid()
     scene_params: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:

@@ -65,6 +65,15 @@ The presets, each the reading of its sources written out in full (every key of
     symmetric gradient is not exact for a constant pressure near the free surface, so a
     column at rest drifts (4.2 l0 in 1 s on the hydrostatic tank;
     reports/wall_pressure_methods).
+``sph_viscous``
+    ``sph_shifted`` with an artificial viscosity nu = 0.1 r_e U that vanishes with l0
+    (strategies/viscosity.py: the Laplacian of Morris et al. 1997 over the fluid's pairs,
+    free-slip walls, U = sqrt(2 g H) in a tank), the part the artificial viscosity plays in
+    the weakly compressible SPH of the converged references. Without it, P1 of the dam break
+    oscillates at a period of about 0.075 in t sqrt(g/H) whatever the resolution, the
+    Courant number, alpha or gamma (reports/wall_pressure_viscosity). epsilon = 0.1 was
+    chosen by P1's noise, which needs no reference curve: 0.13 ρgH at H/40 against 0.16 at
+    0.03 and 0.19 at 0.3.
 ``divergence_quartic``
     Incompressible pressure (eq. 19, no alpha: alpha p would swamp the Laplacian term at
     MPa pressures) with the divergence source b = -dt div u* (the mixed source at gamma =
@@ -99,7 +108,10 @@ Monaghan, J. J. (1994). Simulating free surface flows with SPH. J. Comput. Phys.
 399-406 (the elliptical drop the ``divergence_quartic`` choices answer; the Mach number
 of ``at_rest_mach``).
 Morris, J. P., Fox, P. J. & Zhu, Y. (1997). Modeling low Reynolds number incompressible
-flows using SPH. J. Comput. Phys. 136, 214-226 (the SPH Laplacian of ``sph_shifted``).
+flows using SPH. J. Comput. Phys. 136, 214-226 (the SPH Laplacian of ``sph_shifted``, the
+viscous term of ``sph_viscous``).
+Monaghan, J. J. (2005). Smoothed particle hydrodynamics. Rep. Prog. Phys. 68, 1703-1759
+(the viscosity equivalent to SPH's artificial viscosity).
 Cummins, S. J. & Rudman, M. (1999). An SPH projection method. J. Comput. Phys. 152,
 584-607 (SPH operators in a projection scheme).
 Khayyer, A. & Gotoh, H. (2011). Enhancement of stability and accuracy of the moving
@@ -116,7 +128,7 @@ from .errors import ConfigError
 
 STRATEGY_KEYS = (
     "approximation", "laplacian", "gradient", "pressure", "free_surface", "walls", "solver",
-    "source", "density_weight", "shifting",
+    "source", "density_weight", "shifting", "viscosity",
 )
 METHOD_KEYS = STRATEGY_KEYS + (
     "radius", "courant", "beta", "alpha", "collision_distance", "collision_restitution",
@@ -148,7 +160,7 @@ _PAPER = {
     "walls": "mps:wall_rows=approximation", "solver": "auto", "source": "density",
     "density_weight": "mps", "radius": 2.1, "courant": 0.2, "beta": 0.95, "alpha": 1e-6,
     "collision_distance": 0.0, "collision_restitution": 0.2, "collision_pairs": "all",
-    "shifting": "none",
+    "shifting": "none", "viscosity": "none",
 }
 _REMEDIED = {
     **_PAPER, "laplacian": "collocation:kernel_below=0.85", "walls": "mps:wall_rows=kernel",
@@ -169,6 +181,7 @@ _SPH_SHIFTED = {
     "gradient": "sph", "source": "mixed:gamma=0.05,fixed_rate=true", "radius": 3.0,
     "collision_distance": 0.7, "collision_pairs": "wall",
 }
+_SPH_VISCOUS = {**_SPH_SHIFTED, "viscosity": "artificial:epsilon=0.1"}
 _DIVERGENCE_QUARTIC = {
     **_REMEDIED, "pressure": "incompressible", "source": "mixed:gamma=0", "gradient": "mls",
     "collision_distance": 0.0, "density_weight": "quartic", "radius": 3.1,
@@ -219,6 +232,11 @@ METHODS: dict[str, Method] = {m.name: m for m in (
            "time, and collisions only with the walls, from 0.7 l0", _SPH_SHIFTED,
            ("Idelsohn, Storti & Oñate 2001", "Cummins & Rudman 1999", "Morris et al. 1997",
             "Tanaka & Masunaga 2010", "Adami et al. 2012", "Lind et al. 2012")),
+    Method("sph_viscous", "sph_shifted with an artificial viscosity nu = 0.1 r_e U, "
+           "vanishing with the spacing", _SPH_VISCOUS,
+           ("Idelsohn, Storti & Oñate 2001", "Cummins & Rudman 1999", "Morris et al. 1997",
+            "Monaghan 2005", "Tanaka & Masunaga 2010", "Adami et al. 2012",
+            "Lind et al. 2012")),
     Method("divergence_quartic", "incompressible, divergence source, least-squares "
            "gradient, no collisions, quartic number density at radius 3.1 l0",
            _DIVERGENCE_QUARTIC, ("Idelsohn, Storti & Oñate 2001", "Tanaka & Masunaga 2010")),

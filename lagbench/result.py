@@ -46,7 +46,9 @@ class StepRecord:
     energy_collisions: float = math.nan
     energy_shifting: float = math.nan
     energy_clipping: float = math.nan
-    """The energy the step's collisions, shifting and pressure clipping changed (J/m)."""
+    energy_viscosity: float = math.nan
+    """The energy the step's collisions, shifting, pressure clipping and viscosity changed
+    (J/m)."""
     observables: dict = field(default_factory=dict)
 
 

@@ -2,13 +2,15 @@
 
     I    u*      = u^n + dt f
     II   r*      = r^n + dt u*
+    I'   u*     += dt nu lap u* at r*, where the method has a viscosity      (viscosity.py)
     III  n*      = number density at r*; source (n* - n0) / n0            (eq. 37)
     IV   K p     = b: the pressure equation, free surface p = 0           (eqs. 19/43, 38)
     V    u^{n+1} = u* - (dt / rho) grad p                                  (eq. 20)
     VI   r^{n+1} = r^n + dt u^{n+1}                                        (eq. 21)
 
 One neighbour search per step, at r*; steps III-V reuse it. The time step follows the
-Courant number, dt = min(dt_max, C l0 / |u|max), and nothing else: an output time (a
+Courant number, dt = min(dt_max, C l0 / |u|max), within the viscosity's stable step where
+there is one, and nothing else: an output time (a
 snapshot, t_end) never shortens a step. The state at an output time is interpolated
 linearly between the two steps around it (:func:`run_steps`), and the run ends with the
 step that reaches t_end. Every failure is raised as a SimulationFailure with a named reason.
@@ -96,6 +98,9 @@ class Stepper:
         self.source: Source = config.strategy("source")
         self.density_weight = config.strategy("density_weight")
         self.shifting = config.strategy("shifting")
+        self.viscosity = config.strategy("viscosity")
+        # The scene's velocity scale U = sqrt(2 P / rho), P its pressure scale.
+        self.velocity_scale = float(np.sqrt(2.0 * max(setup.pressure_scale, 0.0) / config.rho))
         calib = Calibration.cached(self.dim, self.l0, self.re, self.density_weight)
         self.calib, self.n0, self.lattice_count = calib, calib.n0, calib.neighbours
         self.timer = StageTimer()
@@ -111,6 +116,7 @@ class Stepper:
                 f"{config.scene!r} (a zero on its diagonal); use auto, direct or amg"
             )
         self._masks()
+        self.viscous_limit = self.viscosity.step_limit(self.re, self.velocity_scale)
         self.fallback_total = 0
         kinetic0, potential0 = self.fluid_energy()
         self.energy0 = kinetic0 + potential0
@@ -130,10 +136,11 @@ class Stepper:
         self.has_row = self.walls.laplacian_rows(self.ps, np.zeros(self.ps.n, bool)) | self.fluid
 
     def next_dt(self) -> float:
-        """The Courant step, checked against dt_min."""
+        """The Courant step, within dt_max and the viscosity's stable step, checked
+        against dt_min."""
         u = self.ps.velocity[self.fluid_rows]
         u_max = largest_norm(u)
-        dt = self.config.dt_max
+        dt = min(self.config.dt_max, self.viscous_limit)
         if u_max > 0:
             dt = min(dt, self.config.courant * self.l0 / u_max)
         if dt < self.config.dt_min:
@@ -155,6 +162,12 @@ class Stepper:
         r_star[rows_f] += dt * u_star[rows_f]
         pairs = find_neighbors(r_star, self.re, self.setup.box)
         timer.lap("neighbours")
+        # I': the viscous term, on u* at r* (strategies/viscosity.py).
+        viscous = self.viscosity.acceleration(u_star, pairs, fluid, self.l0, self.velocity_scale)
+        viscosity = 0.0
+        if viscous is not None:
+            viscosity = self.budget.kinetic_change(u_star, u_star + dt * viscous, rows_f)
+            u_star[rows_f] += dt * viscous[rows_f]
         # III
         n_star = number_density(pairs, self.density_weight)
         surface = (  # a scene with no free surface has none to detect (Setup)
@@ -217,7 +230,7 @@ class Stepper:
             ps.position[rows_f] = wrap(ps.position[rows_f], self.setup.box)
         energy_collided = self.budget.energy(ps)
         self.shifting.shift(ps, pairs, surface, fluid, self.l0, self.setup.box)
-        budget = self.budget.record(ps, energy_before, energy_collided, clipping)
+        budget = self.budget.record(ps, energy_before, energy_collided, clipping, viscosity)
         self.t += dt
         self.fallback_total += n_fallback
         fluid_pairs = fluid[pairs.j]

@@ -54,7 +54,7 @@ def test_python_m_lagbench_reports_bad_input_on_one_line(tmp_path):
 
 BAD_INPUTS = {
     "unknown scene": ["run", "tsunami"],
-    "unknown key": ["run", "dam_break", "--set", "viscosity=1"],
+    "unknown key": ["run", "dam_break", "--set", "surface_tension=1"],
     "unknown strategy": ["run", "dam_break", "--set", "approximation=rbf"],
     "unknown strategy parameter": ["run", "dam_break", "--set", "approximation.order=3"],
     "unknown parameter in a spec": ["run", "dam_break", "--set", "solver=amg:smoother=x"],

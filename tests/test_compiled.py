@@ -16,6 +16,7 @@ from lagbench.particles import FLUID, ParticleSet
 from lagbench.strategies.approximation import APPROXIMATIONS
 from lagbench.strategies.laplacian import moment_ratio
 from lagbench.strategies.shifting import SHIFTING
+from lagbench.strategies.viscosity import morris_laplacian
 from tests.helpers import jittered_lattice
 
 L0 = 0.01
@@ -94,7 +95,7 @@ def test_csr_build_does_not_depend_on_the_thread_count(restore_threads):
 
 @pytest.mark.slow
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two threads")
-def test_shifting_and_moment_ratio_do_not_depend_on_the_thread_count(restore_threads):
+def test_shifting_moment_ratio_and_viscosity_do_not_depend_on_the_thread_count(restore_threads):
     points = jittered_lattice((80, 80), L0, 0.2, seed=4)
     pairs = find_neighbors(points, 2.1 * L0)
     surface = points[:, 1] > 77 * L0
@@ -105,7 +106,8 @@ def test_shifting_and_moment_ratio_do_not_depend_on_the_thread_count(restore_thr
         ps = ParticleSet.block(points.copy(), FLUID)
         ps.velocity = np.c_[np.sin(points[:, 1] / L0), np.cos(points[:, 0] / L0)]
         SHIFTING.resolve("lind").shift(ps, pairs, surface, fluid, L0, None)
-        results.append((ps.position, ps.velocity, moment_ratio(pairs, L0)))
+        lap = morris_laplacian(ps.velocity, pairs, fluid, L0)
+        results.append((ps.position, ps.velocity, moment_ratio(pairs, L0), lap))
     for one, two in zip(*results, strict=True):
         np.testing.assert_array_equal(one, two)
 

@@ -16,6 +16,7 @@ from lagbench.scenes.dam_break_pressure import (
     curve_metrics,
     mean_abs_difference,
     noise,
+    period,
     pressure_metrics,
 )
 from lagbench.simulation import build_stepper, simulate
@@ -89,6 +90,17 @@ def test_noise_is_the_swing_about_the_running_mean():
     steps = np.linspace(0.0, 7.0, 7001)
     flipping = 0.8 + 0.3 * (-1.0) ** np.arange(len(steps))
     assert noise(steps, flipping, 3.0, 5.0) == pytest.approx(0.3, rel=2e-2)
+
+
+@pytest.mark.parametrize("length", [0.03, 0.075, 0.13])
+def test_the_period_is_that_of_the_swing(length):
+    t = np.linspace(0.0, 7.0, 20_001)
+    rng = np.random.default_rng(4)
+    swing = 1.0 + 0.2 * np.sin(t) + 0.1 * np.sin(2 * np.pi * t / length + 0.3)
+    swing += 0.01 * rng.normal(size=len(t))
+    assert period(t, swing, 3.0, 5.0) == pytest.approx(length, abs=0.004)
+    # A curve with no swing about its running mean has no period.
+    assert math.isnan(period(t, 1.0 + 0.2 * np.sin(t), 3.0, 5.0))
 
 
 def test_converged_curve_scored_against_itself_and_the_peers():

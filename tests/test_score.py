@@ -110,7 +110,8 @@ def test_a_lagbench_runs_own_time_series_scores_what_the_run_scored(dam_break_ru
     # The scene's metrics are the run's; the run's budgets (lagbench.budgets) read columns
     # and particles of its own, which another code's file does not carry.
     assert summary["metrics"] == {key: run["metrics"][key] for key in summary["metrics"]}
-    budgets = ("volume_", "energy_", "collision_energy", "shifting_energy", "clipping_energy")
+    budgets = ("volume_", "energy_", "collision_energy", "shifting_energy", "clipping_energy",
+               "viscous_energy")
     assert all(key.startswith(budgets) for key in set(run["metrics"]) - set(summary["metrics"]))
     assert math.isfinite(run["metrics"]["front_error_mean_rel"])
     # The run ended at 0.65 s, before the seed paper's window of 0.75-0.85 s.
@@ -182,7 +183,7 @@ def test_bad_input_exits_2_with_one_line_naming_the_column_or_row(tmp_path, caps
             (["score", "tsunami", str(good)], "unknown scene 'tsunami'"),
             (["score", "poisson_mms", str(good)], "no time series to score"),
             (["score", "dam_break", str(tmp_path / "nowhere.csv")], "cannot read"),
-            (["score", "dam_break", str(good), "--set", "viscosity=1"], "unknown key"),
+            (["score", "dam_break", str(good), "--set", "surface_tension=1"], "unknown key"),
             (["score", "dam_break", str(good), "--wall-time", "-1"], "--wall-time")):
         assert main([*args, "--out", str(tmp_path / "o")]) == 2, args
         err = capsys.readouterr().err

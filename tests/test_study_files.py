@@ -27,7 +27,7 @@ approximation = "kernel"
 # Each bad file, and what its one error line must name besides the file: the key, and the
 # hint (what is accepted, or what to do).
 BAD = {
-    "unknown key in base": (GOOD + "viscosity = 1.0\n", ["'viscosity'", "accepted:"]),
+    "unknown key in base": (GOOD + "surface_tension = 1.0\n", ["'surface_tension'", "accepted:"]),
     "unknown top-level table": (GOOD + "[sweeps]\nname = 'x'\n",
                                 ["top level sweeps", "accepted: study, base, sweep"]),
     "unknown sweep key": (GOOD + "[[sweep]]\ngrids = { beta = [0.9] }\n",
@@ -167,7 +167,7 @@ grid = { l0 = [0.0146, 0.0292] }
 
 
 @pytest.mark.parametrize("name, distinct", [
-    ("seed_dam_break", 12), ("convergence", 292), ("stability", 77), ("scorecard", 312)])
+    ("seed_dam_break", 12), ("convergence", 292), ("stability", 77), ("scorecard", 338)])
 def test_shipped_studies_build_every_case(name, distinct):
     """Every case's configuration and scene builds, so `lagbench study` accepts the file."""
     spec = load_study(STUDIES / f"{name}.toml")

@@ -1,6 +1,6 @@
 """The run figure of the budgets (PNG): the fluid's volume, its energy, and the energy the
-collisions, the shifting and the pressure clipping changed, against time (lagbench.budgets
-defines each)."""
+collisions, the shifting, the pressure clipping and a viscosity changed, against time
+(lagbench.budgets defines each)."""
 
 from __future__ import annotations
 
@@ -13,14 +13,15 @@ from matplotlib.figure import Figure
 from .figures import TITLE_Y
 
 CHANGES = (("energy_collisions", "collisions"), ("energy_shifting", "shifting"),
-           ("energy_clipping", "pressure clipping"))
+           ("energy_clipping", "pressure clipping"), ("energy_viscosity", "viscosity"))
 
 
 def budget_figure(series: pd.DataFrame, metrics: Mapping[str, float | str | None],
                   title: str) -> Figure:
     """Three panels against t: V/V0 - 1 (%) at the measured steps; E_k, E_p and E_k + E_p
     less the initial energy, in units of the energy scale (%); the running sums of the
-    collisions', shifting's and clipping's changes of the energy, in the same units."""
+    collisions', shifting's, clipping's and viscosity's changes of the energy, in the same
+    units."""
     fig = Figure(figsize=(8, 8.4))
     volume_ax, energy_ax, change_ax = fig.subplots(3, 1, sharex=True)
     fig.subplots_adjust(left=0.11, right=0.97, bottom=0.07, top=0.91, hspace=0.32)

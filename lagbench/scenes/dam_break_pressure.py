@@ -29,6 +29,10 @@ beside the same figure of the experiment (``experiment_*``):
 - ``p1_noise_3_5``: the RMS over [3, 5] of p minus its centred running mean of width 0.1
   (the mean of the piecewise-linear curve over [t - 0.05, t + 0.05]), at the curve's own
   samples: the step-to-step swing a time filter would hide;
+- ``p1_period_3_5``: the period of that swing, twice the lag of the first minimum of its
+  autocorrelation (the residual from the running mean on a uniform grid of GRID_POINTS
+  over [3, 5]), NaN when that minimum is above -PERIOD_MINIMUM (no oscillation): a period
+  that stays put as the spacing, the step or a parameter changes names what sets it;
 - ``p1_mad_2_7``: the mean absolute difference from the experiment over [2, 7], in units of
   rho g H, both curves linearly interpolated on a uniform grid of 1,001 points;
 - ``p1_mad_converged``: the same difference over [2.4, 6.4] from the converged curve, the
@@ -76,6 +80,8 @@ COMPARED = (2.0, 7.0)
 COMPARED_CONVERGED = (2.4, 6.4)
 NOISE_WIDTH = 0.1
 GRID_POINTS = 1001
+PERIOD_MINIMUM = 0.2
+"""How far below zero the autocorrelation's first minimum must reach to count as a period."""
 
 
 @SCENES.register("dam_break_pressure")
@@ -191,18 +197,44 @@ def curve_metrics(t_nd: np.ndarray, p_nd: np.ndarray) -> dict[str, float]:
         second = second_t = nan
     return {"arrival": arrival, "first_peak": first, "impact_impulse": impulse,
             "mean_3_5": mean, "noise_3_5": noise(t_nd, p_nd, *PLATEAU) if covers else nan,
+            "period_3_5": period(t_nd, p_nd, *PLATEAU) if covers else nan,
             "second_peak": second, "second_peak_t": second_t}
+
+
+def residual(t: np.ndarray, p: np.ndarray, at: np.ndarray,
+             width: float = NOISE_WIDTH) -> np.ndarray:
+    """p at the times ``at`` minus its centred running mean of ``width`` there (the mean of
+    the piecewise-linear curve over [t - width/2, t + width/2])."""
+    integral = np.r_[0.0, np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(t))]
+    lower, upper = at - 0.5 * width, at + 0.5 * width
+    running = (np.interp(upper, t, integral) - np.interp(lower, t, integral)) / width
+    return np.interp(at, t, p) - running
 
 
 def noise(t: np.ndarray, p: np.ndarray, start: float, end: float,
           width: float = NOISE_WIDTH) -> float:
     """The RMS, over the samples in [start, end], of p minus its centred running mean of
-    ``width`` (the mean of the piecewise-linear curve over [t - width/2, t + width/2])."""
-    integral = np.r_[0.0, np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(t))]
+    ``width``."""
     inside = (t >= start) & (t <= end)
-    lower, upper = t[inside] - 0.5 * width, t[inside] + 0.5 * width
-    running = (np.interp(upper, t, integral) - np.interp(lower, t, integral)) / width
-    return float(np.sqrt(np.mean((p[inside] - running) ** 2)))
+    return float(np.sqrt(np.mean(residual(t, p, t[inside], width) ** 2)))
+
+
+def period(t: np.ndarray, p: np.ndarray, start: float, end: float) -> float:
+    """Twice the lag of the first minimum of the autocorrelation of p's residual from its
+    running mean over [start, end] (module docstring); NaN without one below
+    -PERIOD_MINIMUM."""
+    grid = np.linspace(start, end, GRID_POINTS)
+    r = residual(t, p, grid)
+    r = r - r.mean()
+    power = float(r @ r)
+    if not power > 0:
+        return float("nan")
+    lags = np.arange(1, GRID_POINTS // 2)
+    acf = np.array([float(r[:-k] @ r[k:]) / power for k in lags])
+    falling = np.flatnonzero((acf[1:-1] < acf[:-2]) & (acf[1:-1] <= acf[2:])) + 1
+    if not len(falling) or acf[falling[0]] > -PERIOD_MINIMUM:
+        return float("nan")
+    return float(2 * lags[falling[0]] * (grid[1] - grid[0]))
 
 
 def mean_abs_difference(t_a, p_a, t_b, p_b, span: tuple[float, float]) -> float:

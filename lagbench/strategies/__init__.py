@@ -11,6 +11,7 @@ source                 SOURCES             :mod:`.source`
 free_surface           FREE_SURFACE        :mod:`.free_surface`
 walls                  WALL_MODELS         :mod:`.walls`
 shifting               SHIFTING            :mod:`.shifting`
+viscosity              VISCOSITY           :mod:`.viscosity`
 collision_*            (parameters)        :mod:`.collisions`
 weight                 WEIGHTS             :mod:`.weights`
 density_weight         WEIGHTS             :mod:`.density_weight` (the number density)
@@ -20,5 +21,5 @@ solver                 SOLVERS             :mod:`.solver` (with the kept AMG hie
 
 __all__ = [
     "approximation", "collisions", "density_weight", "free_surface", "gradient", "laplacian",
-    "pressure", "shifting", "solver", "source", "walls", "weights",
+    "pressure", "shifting", "solver", "source", "viscosity", "walls", "weights",
 ]
