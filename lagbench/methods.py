@@ -66,14 +66,16 @@ The presets, each the reading of its sources written out in full (every key of
     column at rest drifts (4.2 l0 in 1 s on the hydrostatic tank;
     reports/wall_pressure_methods).
 ``sph_viscous``
-    ``sph_shifted`` with an artificial viscosity nu = 0.1 r_e U that vanishes with l0
+    ``sph_shifted`` with an artificial viscosity nu = 0.03 r_e U that vanishes with l0
     (strategies/viscosity.py: the Laplacian of Morris et al. 1997 over the fluid's pairs,
     free-slip walls, U = sqrt(2 g H) in a tank), the part the artificial viscosity plays in
-    the weakly compressible SPH of the converged references. Without it, P1 of the dam break
-    oscillates at a period of about 0.075 in t sqrt(g/H) whatever the resolution, the
-    Courant number, alpha or gamma (reports/wall_pressure_viscosity). epsilon = 0.1 was
-    chosen by P1's noise, which needs no reference curve: 0.13 ρgH at H/40 against 0.16 at
-    0.03 and 0.19 at 0.3.
+    the weakly compressible SPH of the converged references, at about their level. Without
+    it, P1 of the dam break oscillates with a period of 0.06-0.075 in t sqrt(g/H) whatever
+    the resolution, the Courant number, gamma or the shifting
+    (reports/wall_pressure_viscosity). epsilon = 0.03 was chosen by what needs no reference
+    curve: at H/80 P1's noise is 0.066 ρgH (0.076 at epsilon = 0.1, 0.128 without), and the
+    fluid keeps the inviscid method's energy (-9.0 % at the end, -17.1 % at 0.1), where a
+    larger epsilon slows the seed dam break's front at its coarse spacing.
 ``divergence_quartic``
     Incompressible pressure (eq. 19, no alpha: alpha p would swamp the Laplacian term at
     MPa pressures) with the divergence source b = -dt div u* (the mixed source at gamma =
@@ -181,7 +183,7 @@ _SPH_SHIFTED = {
     "gradient": "sph", "source": "mixed:gamma=0.05,fixed_rate=true", "radius": 3.0,
     "collision_distance": 0.7, "collision_pairs": "wall",
 }
-_SPH_VISCOUS = {**_SPH_SHIFTED, "viscosity": "artificial:epsilon=0.1"}
+_SPH_VISCOUS = {**_SPH_SHIFTED, "viscosity": "artificial:epsilon=0.03"}
 _DIVERGENCE_QUARTIC = {
     **_REMEDIED, "pressure": "incompressible", "source": "mixed:gamma=0", "gradient": "mls",
     "collision_distance": 0.0, "density_weight": "quartic", "radius": 3.1,
@@ -232,7 +234,7 @@ METHODS: dict[str, Method] = {m.name: m for m in (
            "time, and collisions only with the walls, from 0.7 l0", _SPH_SHIFTED,
            ("Idelsohn, Storti & Oñate 2001", "Cummins & Rudman 1999", "Morris et al. 1997",
             "Tanaka & Masunaga 2010", "Adami et al. 2012", "Lind et al. 2012")),
-    Method("sph_viscous", "sph_shifted with an artificial viscosity nu = 0.1 r_e U, "
+    Method("sph_viscous", "sph_shifted with an artificial viscosity nu = 0.03 r_e U, "
            "vanishing with the spacing", _SPH_VISCOUS,
            ("Idelsohn, Storti & Oñate 2001", "Cummins & Rudman 1999", "Morris et al. 1997",
             "Monaghan 2005", "Tanaka & Masunaga 2010", "Adami et al. 2012",

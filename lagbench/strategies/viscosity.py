@@ -14,7 +14,10 @@ motions at the particle scale, whose Reynolds number U r_e / nu = 1 / epsilon do
 change with l0. It plays the part of the artificial viscosity of weakly compressible SPH,
 whose continuum equivalent is nu = alpha h c / (2 (d + 2)) (Monaghan 2005): the converged
 TrixiParticles dam-break curves that lagbench scores P1 against were computed with one,
-alpha = 0.02 and c = 20 sqrt(g H) (reference_data/README.md).
+alpha = 0.01 with c = 20 sqrt(g H) (WCSPH) and 50 sqrt(g H) (EDAC) (reference_data/README.md),
+nu = 0.025 and 0.0625 h sqrt(g H) in 2-D, h their smoothing length. In 2-D at radius 3 l0,
+nu = epsilon r_e U is 4.24 epsilon l0 sqrt(g H): epsilon = 0.01-0.03 is the references'
+level for h between l0 and 2 l0.
 
 Both use the Laplacian of Morris et al. (1997) over the fluid's own pairs,
 
