@@ -143,8 +143,8 @@ class Budget:
     def energies(self, particles: ParticleSet) -> tuple[float, float]:
         """(E_k, E_p) of the fluid (J/m in 2-D)."""
         rows = rows_where(particles.kind == FLUID)
-        u, x = particles.velocity[rows], particles.position[rows]
-        kinetic = 0.5 * self.mass * float((u**2).sum())
+        x = particles.position[rows]
+        kinetic = self.kinetic(particles.velocity, rows)
         potential = self.mass * (float(-(x @ self.gravity).sum()) - len(x) * self.base)
         return kinetic, potential
 
@@ -163,9 +163,9 @@ class Budget:
         kinetic = 0.5 * float((uc**2).sum() - (ur**2).sum())
         return self.mass * (kinetic - dt * float(((uc - ur) @ self.gravity).sum()))
 
-    def kinetic_change(self, before: np.ndarray, after: np.ndarray, rows) -> float:
-        """E_k of the velocities ``after`` minus E_k of ``before``, over the fluid rows."""
-        return 0.5 * self.mass * float((after[rows] ** 2).sum() - (before[rows] ** 2).sum())
+    def kinetic(self, velocity: np.ndarray, rows) -> float:
+        """E_k of ``velocity`` over the fluid ``rows`` (J/m in 2-D)."""
+        return 0.5 * self.mass * float((velocity[rows] ** 2).sum())
 
     def record(self, particles: ParticleSet, before_collisions: float,
                after_collisions: float, clipping: float,

@@ -166,8 +166,9 @@ class Stepper:
         viscous = self.viscosity.acceleration(u_star, pairs, fluid, self.l0, self.velocity_scale)
         viscosity = 0.0
         if viscous is not None:
-            viscosity = self.budget.kinetic_change(u_star, u_star + dt * viscous, rows_f)
+            before = self.budget.kinetic(u_star, rows_f)
             u_star[rows_f] += dt * viscous[rows_f]
+            viscosity = self.budget.kinetic(u_star, rows_f) - before
         # III
         n_star = number_density(pairs, self.density_weight)
         surface = (  # a scene with no free surface has none to detect (Setup)

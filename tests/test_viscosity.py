@@ -93,7 +93,7 @@ def test_the_kernel_is_normalised():
 
 def test_the_viscosities_and_their_stable_steps():
     artificial = Artificial(epsilon=0.1)
-    assert artificial.nu(RADIUS, 2.0) == pytest.approx(0.1 * RADIUS * 2.0)
+    assert artificial.kinematic_viscosity(RADIUS, 2.0) == pytest.approx(0.1 * RADIUS * 2.0)
     assert artificial.step_limit(RADIUS, 2.0) == pytest.approx(
         0.125 * (RADIUS / 2) ** 2 / (0.1 * RADIUS * 2.0))
     assert Laminar(nu=1e-6).step_limit(RADIUS, 2.0) == pytest.approx(

@@ -119,15 +119,23 @@ def morris_laplacian(velocity: np.ndarray, pairs: NeighborList, fluid: np.ndarra
                        np.asarray(fluid, dtype=bool), pairs.dist, radius, scale, ETA * radius)
 
 
-def morris_step_limit(radius: float, nu: float) -> float:
-    """STEP_LIMIT h^2 / nu with h = radius / 2."""
-    return STEP_LIMIT * (radius / 2.0) ** 2 / nu
+class MorrisViscosity:
+    """The Morris term of the module docstring; a subclass gives its kinematic viscosity,
+    ``kinematic_viscosity(radius, velocity_scale)`` (m^2/s)."""
+
+    def acceleration(self, velocity, pairs, fluid, l0, velocity_scale):
+        nu = self.kinematic_viscosity(pairs.radius, velocity_scale)
+        return nu * morris_laplacian(velocity, pairs, fluid, l0)
+
+    def step_limit(self, radius, velocity_scale):
+        """STEP_LIMIT h^2 / nu with h = radius / 2."""
+        return STEP_LIMIT * (radius / 2.0) ** 2 / self.kinematic_viscosity(radius, velocity_scale)
 
 
 @VISCOSITY.register("laminar")
 @dataclass(frozen=True)
-class Laminar:
-    """A physical kinematic viscosity, the Morris term of the module docstring.
+class Laminar(MorrisViscosity):
+    """A physical kinematic viscosity.
 
     Parameters
     ----------
@@ -141,16 +149,13 @@ class Laminar:
         if not self.nu > 0:
             raise ConfigError(f"laminar viscosity: nu must be > 0 m^2/s, got {self.nu}")
 
-    def acceleration(self, velocity, pairs, fluid, l0, velocity_scale):
-        return self.nu * morris_laplacian(velocity, pairs, fluid, l0)
-
-    def step_limit(self, radius, velocity_scale):
-        return morris_step_limit(radius, self.nu)
+    def kinematic_viscosity(self, radius, velocity_scale):
+        return self.nu
 
 
 @VISCOSITY.register("artificial")
 @dataclass(frozen=True)
-class Artificial:
+class Artificial(MorrisViscosity):
     """nu = epsilon r_e U, vanishing with the spacing (module docstring).
 
     Parameters
@@ -165,16 +170,9 @@ class Artificial:
         if not self.epsilon > 0:
             raise ConfigError(f"artificial viscosity: epsilon must be > 0, got {self.epsilon}")
 
-    def nu(self, radius: float, velocity_scale: float) -> float:
+    def kinematic_viscosity(self, radius, velocity_scale):
         """epsilon r_e U (m^2/s); a scene without a velocity scale has no such viscosity."""
         if not velocity_scale > 0:
             raise ConfigError("artificial viscosity needs a scene with a positive pressure "
                               "scale (its velocity scale U = sqrt(2 P / rho))")
         return self.epsilon * radius * velocity_scale
-
-    def acceleration(self, velocity, pairs, fluid, l0, velocity_scale):
-        nu = self.nu(pairs.radius, velocity_scale)
-        return nu * morris_laplacian(velocity, pairs, fluid, l0)
-
-    def step_limit(self, radius, velocity_scale):
-        return morris_step_limit(radius, self.nu(radius, velocity_scale))
