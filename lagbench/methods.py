@@ -76,6 +76,17 @@ The presets, each the reading of its sources written out in full (every key of
     curve: at H/80 P1's noise is 0.066 ρgH (0.076 at epsilon = 0.1, 0.128 without), and the
     fluid keeps the inviscid method's energy (-9.0 % at the end, -17.1 % at 0.1), where a
     larger epsilon slows the seed dam break's front at its coarse spacing.
+``sph_viscous_mach``
+    ``sph_viscous`` with alpha from a Mach number of 0.1 of the scene's speed scale, as
+    ``at_rest_mach`` takes it (strategies/pressure/mach.py). The seed's fixed alpha = 1e-6
+    1/Pa is a sound speed of 31.6 m/s whatever the flow: on the elliptical drop, whose
+    speeds reach A0 R = 100 m/s, that is a Mach number above 1, and the drop's semi-major
+    axis falls 4.6 % short with it; from the drop's own speed scale alpha is 1e-9 1/Pa.
+    On the tanks the two alphas are within 15 % of each other (8.5e-7 1/Pa from
+    sqrt(2 g H) on Buchner's column). The fluid-wall collisions act from 0.5 l0 instead
+    of 0.7 l0, the closest guard that still keeps every particle inside the seed dam
+    break's walls (without it one crosses the right wall at t = 0.33 s): on that dam break
+    they remove 0.7 % of the initial potential energy, against 1.3 % from 0.7 l0.
 ``divergence_quartic``
     Incompressible pressure (eq. 19, no alpha: alpha p would swamp the Laplacian term at
     MPa pressures) with the divergence source b = -dt div u* (the mixed source at gamma =
@@ -184,6 +195,7 @@ _SPH_SHIFTED = {
     "collision_distance": 0.7, "collision_pairs": "wall",
 }
 _SPH_VISCOUS = {**_SPH_SHIFTED, "viscosity": "artificial:epsilon=0.03"}
+_SPH_VISCOUS_MACH = {**_SPH_VISCOUS, "pressure": "alpha_mach", "collision_distance": 0.5}
 _DIVERGENCE_QUARTIC = {
     **_REMEDIED, "pressure": "incompressible", "source": "mixed:gamma=0", "gradient": "mls",
     "collision_distance": 0.0, "density_weight": "quartic", "radius": 3.1,
@@ -238,6 +250,11 @@ METHODS: dict[str, Method] = {m.name: m for m in (
            "vanishing with the spacing", _SPH_VISCOUS,
            ("Idelsohn, Storti & Oñate 2001", "Cummins & Rudman 1999", "Morris et al. 1997",
             "Monaghan 2005", "Tanaka & Masunaga 2010", "Adami et al. 2012",
+            "Lind et al. 2012")),
+    Method("sph_viscous_mach", "sph_viscous with alpha from Mach 0.1 of the scene's speed "
+           "scale and fluid-wall collisions from 0.5 l0", _SPH_VISCOUS_MACH,
+           ("Idelsohn, Storti & Oñate 2001", "Cummins & Rudman 1999", "Morris et al. 1997",
+            "Monaghan 1994", "Monaghan 2005", "Tanaka & Masunaga 2010", "Adami et al. 2012",
             "Lind et al. 2012")),
     Method("divergence_quartic", "incompressible, divergence source, least-squares "
            "gradient, no collisions, quartic number density at radius 3.1 l0",

@@ -147,3 +147,18 @@ def test_the_shifted_preset_carries_taylor_green_to_half_a_second():
     result = simulate(build_config("taylor_green", {"method": "at_rest_shifted", "t_end": 0.5}))
     assert result.ok, result.status
     assert result.metrics["velocity_error_l2"] < 0.5
+
+
+def test_alpha_from_the_mach_number_brings_the_sph_drop_to_its_exact_axis():
+    """The seed's alpha = 1e-6 1/Pa is a sound speed of 31.6 m/s, below the drop's own
+    speeds (A0 R = 100 m/s): with it sph_viscous's semi-major axis falls 4.6 % short at
+    t = 0.0076 s; sph_viscous_mach, alpha from the drop's speed scale, is within 1 %."""
+    from lagbench.simulation import simulate
+
+    errors = {
+        name: simulate(build_config("elliptical_drop", {"method": name}))
+        .metrics["semi_major_axis_rel_error"]
+        for name in ("sph_viscous", "sph_viscous_mach")
+    }
+    assert errors["sph_viscous"] < -0.03
+    assert abs(errors["sph_viscous_mach"]) < 0.01

@@ -1,9 +1,9 @@
 """Viscosity: a diffusion of the predictor velocity, u* += dt nu lap u, before the pressure
 solve.
 
-The flows of lagbench are inviscid, and ``none`` (every preset but ``sph_viscous``) adds
-nothing. ``laminar`` is a physical kinematic viscosity nu (m^2/s). ``artificial`` is a
-viscosity that vanishes with the particle spacing,
+The flows of lagbench are inviscid, and ``none`` (every preset but ``sph_viscous`` and
+``sph_viscous_mach``) adds nothing. ``laminar`` is a physical kinematic viscosity nu
+(m^2/s). ``artificial`` is a viscosity that vanishes with the particle spacing,
 
     nu = epsilon r_e U,   U = sqrt(2 P / rho),
 
