@@ -86,7 +86,14 @@ The presets, each the reading of its sources written out in full (every key of
     sqrt(2 g H) on Buchner's column). The fluid-wall collisions act from 0.5 l0 instead
     of 0.7 l0, the closest guard that still keeps every particle inside the seed dam
     break's walls (without it one crosses the right wall at t = 0.33 s): on that dam break
-    they remove 0.7 % of the initial potential energy, against 1.3 % from 0.7 l0.
+    they remove 0.7 % of the initial potential energy, against 1.3 % from 0.7 l0. And
+    beta is 0.89 instead of the paper's 0.95, which belongs to the paper's radius: a flat
+    surface's outer and second rows at rest have n = 0.676 and 0.992 n0 at 2.1 l0 (MPS
+    weight), and 0.95 lies 13 % of the way from the second row down to the outer one; at
+    3.0 l0 the rows have 0.643 and 0.925 n0, so 0.95 flags the second row as well and holds
+    two rows at p = 0 (as in ``sph_shifted`` and ``sph_viscous``, and, with its quartic
+    weight at 3.1 l0, ``divergence_quartic``), and the same place between them is 0.89
+    (tests/test_free_surface.py: every preset's flagged rows on a tank at rest).
 ``divergence_quartic``
     Incompressible pressure (eq. 19, no alpha: alpha p would swamp the Laplacian term at
     MPa pressures) with the divergence source b = -dt div u* (the mixed source at gamma =
@@ -195,7 +202,9 @@ _SPH_SHIFTED = {
     "collision_distance": 0.7, "collision_pairs": "wall",
 }
 _SPH_VISCOUS = {**_SPH_SHIFTED, "viscosity": "artificial:epsilon=0.03"}
-_SPH_VISCOUS_MACH = {**_SPH_VISCOUS, "pressure": "alpha_mach", "collision_distance": 0.5}
+_SPH_VISCOUS_MACH = {
+    **_SPH_VISCOUS, "pressure": "alpha_mach", "collision_distance": 0.5, "beta": 0.89,
+}
 _DIVERGENCE_QUARTIC = {
     **_REMEDIED, "pressure": "incompressible", "source": "mixed:gamma=0", "gradient": "mls",
     "collision_distance": 0.0, "density_weight": "quartic", "radius": 3.1,
@@ -252,7 +261,8 @@ METHODS: dict[str, Method] = {m.name: m for m in (
             "Monaghan 2005", "Tanaka & Masunaga 2010", "Adami et al. 2012",
             "Lind et al. 2012")),
     Method("sph_viscous_mach", "sph_viscous with alpha from Mach 0.1 of the scene's speed "
-           "scale and fluid-wall collisions from 0.5 l0", _SPH_VISCOUS_MACH,
+           "scale, fluid-wall collisions from 0.5 l0 and beta 0.89, which flags one row of a "
+           "surface at rest at 3.0 l0", _SPH_VISCOUS_MACH,
            ("Idelsohn, Storti & Oñate 2001", "Cummins & Rudman 1999", "Morris et al. 1997",
             "Monaghan 1994", "Monaghan 2005", "Tanaka & Masunaga 2010", "Adami et al. 2012",
             "Lind et al. 2012")),

@@ -7,7 +7,11 @@ import pytest
 
 from lagbench.config import build_config
 from lagbench.errors import ConfigError
+from lagbench.methods import METHODS
 from lagbench.neighbors import find_neighbors
+from lagbench.particles import FLUID
+from lagbench.simulation import build_stepper
+from lagbench.strategies.density_weight import number_density
 from lagbench.strategies.free_surface import FREE_SURFACE, BetaNumberDensity
 from lagbench.strategies.weights import WEIGHTS
 
@@ -164,3 +168,30 @@ def test_divergence_is_d_on_a_full_cloud():
 def test_detector_parameters_refused(spec):
     with pytest.raises(ConfigError, match="fraction|unknown weight"):
         FREE_SURFACE.resolve(spec)
+
+
+# The presets whose beta = 0.95 belongs to the paper's radius 2.1 l0, not to their own
+# (lagbench/methods.py, sph_viscous_mach): at 3.0-3.1 l0 a surface at rest's second row has
+# n = 0.92-0.93 n0 and is flagged too.
+FLAGS_TWO_ROWS = {"sph_shifted", "sph_viscous", "divergence_quartic"}
+
+
+@pytest.mark.parametrize("name", sorted(METHODS))
+def test_each_preset_flags_the_rows_of_a_tank_at_rest_its_docstring_says(name):
+    """On the hydrostatic tank as built (lattice fluid, walls, nothing moved), the rows
+    below the flat top whose interior particles (more than r_e from a side wall) the
+    preset's own detector flags: the outer row alone, or the two of FLAGS_TWO_ROWS."""
+    stepper = build_stepper(build_config("hydrostatic", {"method": name}))
+    ps = stepper.ps
+    pairs = find_neighbors(ps.position, stepper.re, stepper.setup.box)
+    surface = stepper.free_surface.detect(
+        number_density(pairs, stepper.density_weight), pairs, stepper.calib
+    )
+    fluid = ps.kind == FLUID
+    x, y = ps.position[:, 0], ps.position[:, 1]
+    depth = np.rint((y[fluid].max() - y) / stepper.l0).astype(int)
+    interior = fluid & (x > x[fluid].min() + stepper.re) & (x < x[fluid].max() - stepper.re)
+    rows = {int(k) for k in range(6) if surface[interior & (depth == k)].all()}
+    partly = {int(k) for k in depth[interior & surface]} - rows
+    assert not partly, f"rows {sorted(partly)} are flagged only in part"
+    assert rows == ({0, 1} if name in FLAGS_TWO_ROWS else {0})
