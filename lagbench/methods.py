@@ -86,7 +86,7 @@ The presets, each the reading of its sources written out in full (every key of
     sqrt(2 g H) on Buchner's column). The fluid-wall collisions act from 0.5 l0 instead
     of 0.7 l0, the closest guard that still keeps every particle inside the seed dam
     break's walls (without it one crosses the right wall at t = 0.33 s): on that dam break
-    they remove 0.7 % of the initial potential energy, against 1.3 % from 0.7 l0. And
+    they remove 0.5 % of the initial potential energy, against 2.3 % from 0.7 l0. And
     beta is 0.89 instead of the paper's 0.95, which belongs to the paper's radius: a flat
     surface's outer and second rows at rest have n = 0.676 and 0.992 n0 at 2.1 l0 (MPS
     weight), and 0.95 lies 13 % of the way from the second row down to the outer one; at
