@@ -49,6 +49,8 @@ class StepContext:
         Fit the approximation on every row of ``rows``, the kernel rows included (a source
         term that applies the fitted operators everywhere); otherwise only the rows that
         keep the approximation's Laplacian are fitted.
+    surface : numpy.ndarray or None
+        Per particle, whether the step's free-surface test flagged it (None: no test).
     """
 
     cloud: NeighborList
@@ -59,6 +61,7 @@ class StepContext:
     rows: np.ndarray | None = None
     forced_kernel_rows: np.ndarray | None = None
     fit_every_row: bool = False
+    surface: np.ndarray | None = None
     _operators: dict = field(default_factory=dict, init=False, repr=False)
 
     def operators(self, approximation) -> Operators:

@@ -181,6 +181,7 @@ class Stepper:
         context = StepContext(
             cloud, self.l0, self.lattice_count, dt=dt, dt_max=cfg.dt_max, rows=rows,
             forced_kernel_rows=self.kernel_rows, fit_every_row=self.source.uses_operators,
+            surface=surface,
         )
         ops, stencil, kernel_rows = pressure_stencil(self.approximation, self.laplacian, context)
         alpha = self.pressure_eq.compressibility_for(ps.pressure, self.setup.pressure_scale)

@@ -52,3 +52,28 @@ def test_weight_with_parameters_accepted_unknown_refused(name):
     assert GRADIENTS.resolve((name, {"weight": "gaussian:shape=0.3"})).weight
     with pytest.raises(ConfigError, match="unknown weight"):
         GRADIENTS.resolve((name, {"weight": "nope"}))
+
+
+def test_sph_gradient_gives_the_flagged_rows_the_exact_least_squares_gradient():
+    """``sph:surface=least_squares``: on a block whose top row is flagged, a linear field's
+    gradient is exact on that one-sided row, where the symmetric form reads well below the
+    slope; every other row keeps the symmetric form's value."""
+    import dataclasses
+
+    points = jittered_lattice((12, 12), L0, 0.1, seed=3)
+    pairs = find_neighbors(points, 3.0 * L0)
+    slope = np.array([1.5, -4.0])
+    p = 2000.0 + points @ slope / L0
+    top = np.rint(points[:, 1] / L0).astype(int) == 11
+    context = dataclasses.replace(step_context(pairs), surface=top)
+    symmetric = GRADIENTS.resolve("sph")(context, p) * L0
+    corrected = GRADIENTS.resolve("sph:surface=least_squares")(context, p) * L0
+    np.testing.assert_allclose(corrected[top], np.broadcast_to(slope, corrected[top].shape),
+                               rtol=1e-9, atol=1e-9)
+    assert np.abs(symmetric[top] - slope).max() > 1.0
+    np.testing.assert_array_equal(corrected[~top], symmetric[~top])
+
+
+def test_sph_gradient_refuses_an_unknown_surface_gradient():
+    with pytest.raises(ConfigError, match="surface must be one of symmetric, least_squares"):
+        GRADIENTS.resolve("sph:surface=kernel")

@@ -8,7 +8,13 @@ linear fields, no repulsion term.
 ``sph``: the symmetric SPH form grad p_i = sum_j V0 (p_i + p_j) grad_i W_ij (Monaghan
 1992, uniform density): pair terms are antisymmetric, so momentum is conserved exactly, and
 a positive pressure pushes every pair apart. It is not zero for a constant field near a
-free surface (p = 0 there keeps that small).
+free surface (p = 0 there keeps that small). At a free-surface particle, where p_i = 0, it
+is sum_j V0 p_j grad_i W_ij, the difference form over a cloud cut in half, which reads
+about half the gradient of a hydrostatic field and pushes sideways wherever the row below
+is not a perfect lattice: on the hydrostatic tank the top row of ``sph_viscous_mach``
+moves at 44 mm/s rms, the deeper rows at 3-19 mm/s. ``sph:surface=least_squares`` gives the
+flagged particles the linear least-squares gradient instead (exact for linear fields on a
+one-sided cloud) and keeps the symmetric form everywhere else.
 """
 
 from __future__ import annotations
@@ -50,6 +56,9 @@ class Gradient(Protocol):
 
 
 GRADIENTS = Registry("gradient", Gradient)
+
+SURFACE_GRADIENTS = ("symmetric", "least_squares")
+"""The gradients the ``sph`` strategy gives its free-surface particles (module docstring)."""
 
 
 @GRADIENTS.register("mps")
@@ -124,6 +133,9 @@ class SPHSymmetricGradient(Weighted):
     ----------
     weight : Weight
         The weighting function (Wendland); a spec is resolved when the strategy is built.
+    surface : str
+        The gradient of the particles the free-surface test flagged: ``symmetric`` (the
+        same form) or ``least_squares`` (the linear least-squares fit, module docstring).
 
     References
     ----------
@@ -132,9 +144,24 @@ class SPHSymmetricGradient(Weighted):
     """
 
     weight: Weight = WendlandWeight()
+    surface: str = "symmetric"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.surface not in SURFACE_GRADIENTS:
+            raise ConfigError(f"sph gradient surface must be one of "
+                              f"{', '.join(SURFACE_GRADIENTS)}, got {self.surface!r}")
 
     def __call__(self, context: StepContext, p: np.ndarray) -> np.ndarray:
         # The SPH pair coefficients are V0 grad_i W_ij; a reference of -p_i turns the
         # difference p_j - p_ref_i into the symmetric sum p_j + p_i.
         ops = context.operators(KernelSPH(weight=self.weight))
-        return ops.apply_gradient(p, reference=-p)
+        grad = ops.apply_gradient(p, reference=-p)
+        flagged = context.surface
+        if self.surface == "least_squares" and flagged is not None and flagged.any():
+            cloud = context.cloud
+            fit = least_squares_operators(
+                cloud.subset(flagged[cloud.i]), 1, self.weight, LeastSquares.rcond
+            )
+            grad[flagged] = fit.apply_gradient(p)[flagged]
+        return grad
