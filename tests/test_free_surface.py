@@ -176,22 +176,43 @@ def test_detector_parameters_refused(spec):
 FLAGS_TWO_ROWS = {"sph_shifted", "sph_viscous", "divergence_quartic"}
 
 
-@pytest.mark.parametrize("name", sorted(METHODS))
-def test_each_preset_flags_the_rows_of_a_tank_at_rest_its_docstring_says(name):
-    """On the hydrostatic tank as built (lattice fluid, walls, nothing moved), the rows
-    below the flat top whose interior particles (more than r_e from a side wall) the
-    preset's own detector flags: the outer row alone, or the two of FLAGS_TWO_ROWS."""
+def tank_at_rest(name):
+    """The hydrostatic tank as built with preset ``name`` (lattice fluid, walls, nothing
+    moved): its stepper, the number density of every particle, each particle's row below
+    the flat top, and the fluid more than r_e from a side wall."""
     stepper = build_stepper(build_config("hydrostatic", {"method": name}))
     ps = stepper.ps
     pairs = find_neighbors(ps.position, stepper.re, stepper.setup.box)
-    surface = stepper.free_surface.detect(
-        number_density(pairs, stepper.density_weight), pairs, stepper.calib
-    )
+    density = number_density(pairs, stepper.density_weight)
     fluid = ps.kind == FLUID
     x, y = ps.position[:, 0], ps.position[:, 1]
     depth = np.rint((y[fluid].max() - y) / stepper.l0).astype(int)
     interior = fluid & (x > x[fluid].min() + stepper.re) & (x < x[fluid].max() - stepper.re)
+    return stepper, pairs, density, depth, interior
+
+
+@pytest.mark.parametrize("name", sorted(METHODS))
+def test_each_preset_flags_the_rows_of_a_tank_at_rest_its_docstring_says(name):
+    """The rows of the tank at rest whose interior particles the preset's own detector
+    flags: the outer row alone, or the two of FLAGS_TWO_ROWS."""
+    stepper, pairs, density, depth, interior = tank_at_rest(name)
+    surface = stepper.free_surface.detect(density, pairs, stepper.calib)
     rows = {int(k) for k in range(6) if surface[interior & (depth == k)].all()}
     partly = {int(k) for k in depth[interior & surface]} - rows
     assert not partly, f"rows {sorted(partly)} are flagged only in part"
     assert rows == ({0, 1} if name in FLAGS_TWO_ROWS else {0})
+
+
+@pytest.mark.parametrize("name, outer, second", [
+    ("paper", 0.676, 0.992), ("sph_viscous_mach", 0.643, 0.925),
+])
+def test_the_rows_of_a_surface_at_rest_have_the_number_densities_beta_is_set_between(
+    name, outer, second
+):
+    """n / n0 of the tank's outer and second rows (interior columns, MPS weight) at 2.1 l0
+    and 3.0 l0, the figures lagbench/methods.py places each preset's beta between."""
+    stepper, _, density, depth, interior = tank_at_rest(name)
+    ratio = density / stepper.calib.n0
+    for row, expected in ((0, outer), (1, second)):
+        np.testing.assert_allclose(ratio[interior & (depth == row)], expected, atol=5e-4)
+    assert outer < stepper.free_surface.beta < second

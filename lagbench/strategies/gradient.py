@@ -11,10 +11,9 @@ a positive pressure pushes every pair apart. It is not zero for a constant field
 free surface (p = 0 there keeps that small). At a free-surface particle, where p_i = 0, it
 is sum_j V0 p_j grad_i W_ij, the difference form over a cloud cut in half, which reads
 about half the gradient of a hydrostatic field and pushes sideways wherever the row below
-is not a perfect lattice: on the hydrostatic tank the top row of ``sph_viscous_mach``
-moves at 44 mm/s rms, the deeper rows at 3-19 mm/s. ``sph:surface=least_squares`` gives the
-flagged particles the linear least-squares gradient instead (exact for linear fields on a
-one-sided cloud) and keeps the symmetric form everywhere else.
+is not a perfect lattice (reports/wall_pressure_surface). ``sph:surface=least_squares``
+gives the flagged particles the linear least-squares gradient instead (exact for linear
+fields on a one-sided cloud) and keeps the symmetric form everywhere else.
 """
 
 from __future__ import annotations
