@@ -94,6 +94,15 @@ The presets, each the reading of its sources written out in full (every key of
     two rows at p = 0 (as in ``sph_shifted`` and ``sph_viscous``, and, with its quartic
     weight at 3.1 l0, ``divergence_quartic``), and the same place between them is 0.89
     (tests/test_free_surface.py: every preset's flagged rows on a tank at rest).
+``sph_surface_ls``
+    ``sph_viscous_mach`` with the linear least-squares gradient on the particles the
+    free-surface test flags (``gradient = "sph:surface=least_squares"``,
+    strategies/gradient.py): at p_i = 0 the symmetric form is the difference form over a
+    cloud cut in half, which reads about half a hydrostatic gradient and pushes the top row
+    sideways. The fluid-wall collisions are elastic (restitution 1): they keep a particle
+    from passing the wall's particles and remove no energy. With the preset's restitution
+    0.2 a drop of the seed dam break's returning jet, flagged and at p = 0, meets the left
+    wall at 2.7 m/s between two wall particles and crosses it at t = 0.879 s.
 ``divergence_quartic``
     Incompressible pressure (eq. 19, no alpha: alpha p would swamp the Laplacian term at
     MPa pressures) with the divergence source b = -dt div u* (the mixed source at gamma =
@@ -205,6 +214,9 @@ _SPH_VISCOUS = {**_SPH_SHIFTED, "viscosity": "artificial:epsilon=0.03"}
 _SPH_VISCOUS_MACH = {
     **_SPH_VISCOUS, "pressure": "alpha_mach", "collision_distance": 0.5, "beta": 0.89,
 }
+_SPH_SURFACE_LS = {
+    **_SPH_VISCOUS_MACH, "gradient": "sph:surface=least_squares", "collision_restitution": 1.0,
+}
 _DIVERGENCE_QUARTIC = {
     **_REMEDIED, "pressure": "incompressible", "source": "mixed:gamma=0", "gradient": "mls",
     "collision_distance": 0.0, "density_weight": "quartic", "radius": 3.1,
@@ -263,6 +275,11 @@ METHODS: dict[str, Method] = {m.name: m for m in (
     Method("sph_viscous_mach", "sph_viscous with alpha from Mach 0.1 of the scene's speed "
            "scale, fluid-wall collisions from 0.5 l0 and beta 0.89, which flags one row of a "
            "surface at rest at 3.0 l0", _SPH_VISCOUS_MACH,
+           ("Idelsohn, Storti & Oñate 2001", "Cummins & Rudman 1999", "Morris et al. 1997",
+            "Monaghan 1994", "Monaghan 2005", "Tanaka & Masunaga 2010", "Adami et al. 2012",
+            "Lind et al. 2012")),
+    Method("sph_surface_ls", "sph_viscous_mach with the least-squares gradient on the "
+           "free-surface particles and elastic fluid-wall collisions", _SPH_SURFACE_LS,
            ("Idelsohn, Storti & Oñate 2001", "Cummins & Rudman 1999", "Morris et al. 1997",
             "Monaghan 1994", "Monaghan 2005", "Tanaka & Masunaga 2010", "Adami et al. 2012",
             "Lind et al. 2012")),

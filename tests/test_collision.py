@@ -71,3 +71,19 @@ def test_wall_only_collisions_leave_fluid_pairs_alone():
     np.testing.assert_array_equal(walls.velocity[:2], velocity[:2])
     np.testing.assert_allclose(walls.velocity[2], every.velocity[2], rtol=1e-15)
     assert every.velocity[0, 0] < 1.0
+
+
+def test_an_elastic_collision_with_a_wall_reverses_the_normal_velocity_and_keeps_the_energy():
+    l0 = 0.05
+    # A fluid particle 0.4 l0 from a wall particle along (3, 4) / 5, approaching it.
+    normal = np.array([0.6, 0.8])
+    position = np.array([[0.0, 0.0], 0.4 * l0 * normal])
+    velocity = np.array([[1.0, 0.5], [0.0, 0.0]])
+    ps = ParticleSet(position.copy(), velocity.copy(), np.array([FLUID, WALL]), np.array([-1, 0]))
+    assert collide(ps, l0, 1e-3, 0.5, 1.0, walls_only=True) == 1
+    u, u0 = ps.velocity[0], velocity[0]
+    np.testing.assert_allclose(u @ normal, -(u0 @ normal), rtol=1e-14)
+    tangent = np.array([-0.8, 0.6])
+    np.testing.assert_allclose(u @ tangent, u0 @ tangent, rtol=1e-14)
+    np.testing.assert_allclose(u @ u, u0 @ u0, rtol=1e-14)
+    np.testing.assert_array_equal(ps.velocity[1], 0.0)

@@ -162,3 +162,19 @@ def test_alpha_from_the_mach_number_brings_the_sph_drop_to_its_exact_axis():
     }
     assert errors["sph_viscous"] < -0.03
     assert abs(errors["sph_viscous_mach"]) < 0.01
+
+
+@pytest.mark.slow
+def test_elastic_wall_collisions_keep_the_surface_gradient_preset_inside_the_seed_tank():
+    """sph_surface_ls (lagbench/methods.py): with restitution 0.2 a drop of the returning
+    jet, flagged and at p = 0, passes between two wall particles at 0.879 s; elastic
+    collisions keep it in and remove no energy."""
+    from lagbench.simulation import simulate
+
+    inelastic = simulate(build_config(
+        "dam_break", {"method": "sph_surface_ls", "collision_restitution": 0.2}))
+    assert inelastic.reason == "particle_escaped", inelastic.status
+    elastic = simulate(build_config("dam_break", {"method": "sph_surface_ls"}))
+    assert elastic.ok, elastic.status
+    assert abs(elastic.metrics["collision_energy_removed"]) < 1e-3
+    assert 0.10 <= elastic.metrics["front_error_mean_rel"] <= 0.14

@@ -4,6 +4,7 @@ verification section (table, figures, one sentence per series) and the P1 sectio
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -186,9 +187,15 @@ def test_p1_table_puts_each_case_beside_the_experiment_and_says_by_how_much():
         for k, n in enumerate((40, 80), start=1)
     ])
     table = comparison_table([("mls2", cases)])
-    assert list(table["resolution"]) == ["H/40", "H/80", "experiment", "H/400"]
-    assert table["first peak"].tolist() == [1.4, 2.8, 0.7, 2.5]
-    assert table["mean |diff| from converged [2.4, 6.4]"].tolist()[:2] == [0.3, 0.15]
+    assert list(table["resolution"]) == ["H/40", "H/80", "H/40", "H/40", "H/80", "H/80",
+                                         "experiment", "H/400"]
+    assert list(table["strategy"][2:6]) == ["TrixiParticles EDAC", "TrixiParticles WCSPH"] * 2
+    assert table["first peak"].iloc[[0, 1, -2, -1]].tolist() == [1.4, 2.8, 0.7, 2.5]
+    distance = table["mean |diff| from converged [2.4, 6.4]"]
+    assert distance.tolist()[:2] == [0.3, 0.15]
+    # The peer's own distances, computed from its curves like a run's: EDAC 0.117 at H/40
+    # and 0.049 at H/80, the bound the scorecard sets at each resolution.
+    np.testing.assert_allclose(distance.iloc[[2, 4]], [0.117, 0.049], atol=5e-4)
     assert table["strategy"].iloc[-1] == "TrixiParticles EDAC"
     text = difference_text(table)
     assert text.startswith("mls2 at H/80: arrival -0.10")
@@ -245,3 +252,19 @@ def test_a_parameter_another_scene_sets_leaves_every_case_in_a_series():
              "status": "ok"} for m in ("at_rest", "paper")]
     assert [label for _, label, _ in series_of(pd.DataFrame(rows))] == [
         "method=at_rest", "method=paper"]
+
+
+def test_the_distance_figure_draws_each_strategy_and_each_peer_scheme_over_resolution():
+    from lagbench.study.wall_pressure import CONVERGED_DIFF, distance_figure
+
+    table = pd.DataFrame([
+        {"strategy": s, "resolution": r, CONVERGED_DIFF: d} for s, r, d in (
+            ("mls2", "H/40", 0.3), ("mls2", "H/80", 0.15), ("TrixiParticles EDAC", "H/40", 0.12),
+            ("TrixiParticles EDAC", "H/80", 0.05), ("Buchner (2002)", "experiment", math.nan),
+            ("TrixiParticles EDAC", "H/400", math.nan))])
+    ax = distance_figure(table).axes[0]
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    assert set(lines) == {"mls2", "TrixiParticles EDAC"}
+    assert list(lines["mls2"].get_xdata()) == [40, 80]
+    assert list(lines["TrixiParticles EDAC"].get_ydata()) == [0.12, 0.05]
+    assert ax.get_xscale() == ax.get_yscale() == "log"

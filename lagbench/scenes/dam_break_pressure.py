@@ -273,14 +273,26 @@ def pressure_metrics(t, p, H: float, g: float, rho: float) -> dict[str, float]:
     return out
 
 
+def peer_metrics(scheme: str, particles_per_height: int) -> dict[str, float] | None:
+    """The figures of a TrixiParticles P1 curve (``scheme`` edac or wcsph) as a run's are
+    named (``p1_*``, with ``p1_mad_2_7`` and ``p1_mad_converged``), or None where it
+    published no curve at that resolution."""
+    try:
+        peer = peer_p1(scheme, int(particles_per_height))
+    except KeyError:
+        return None
+    ref, converged = buchner_p1(), converged_p1()
+    t, p = peer["t_nd"], peer["p_nd"]
+    out = {f"p1_{k}": v for k, v in curve_metrics(t, p).items()}
+    out["p1_mad_2_7"] = mean_abs_difference(t, p, ref["t_nd"], ref["p_nd"], COMPARED)
+    out["p1_mad_converged"] = mean_abs_difference(
+        t, p, converged["t_nd"], converged["p_nd"], COMPARED_CONVERGED)
+    return out
+
+
 def peer_mad_converged(particles_per_height: int) -> float:
     """``p1_mad_converged`` of the converged curve's own scheme at ``particles_per_height``
     (TrixiParticles' EDAC: 0.117 at 40, 0.049 at 80): how close a converging peer comes at
     that resolution. NaN where it published no curve."""
-    try:
-        peer = peer_p1(CONVERGED_P1[0], int(particles_per_height))
-    except KeyError:
-        return float("nan")
-    converged = converged_p1()
-    return mean_abs_difference(peer["t_nd"], peer["p_nd"], converged["t_nd"], converged["p_nd"],
-                               COMPARED_CONVERGED)
+    metrics = peer_metrics(CONVERGED_P1[0], particles_per_height)
+    return float("nan") if metrics is None else metrics["p1_mad_converged"]

@@ -1,7 +1,10 @@
 """The study report's wall-pressure section: sensor P1 of every dam_break_pressure case
 against Buchner's (2002) experiment, one panel per strategy (the cases of a series drawn
-at each of their resolutions), and a table of P1's figures beside the experiment's with
-what the difference is, in the terms the literature gives for it.
+at each of their resolutions) and one per resolution (every strategy beside the peer's
+curves at that resolution: TrixiParticles' EDAC and WCSPH, reference_data/README.md), the
+mean absolute difference from the converged curve against the resolution, and a table of
+P1's figures beside the peer's and the experiment's with what the difference is, in the
+terms the literature gives for it.
 
 References
 ----------
@@ -17,8 +20,10 @@ from pathlib import Path
 import pandas as pd
 from matplotlib.figure import Figure
 
+from ..data.reference import peer_p1
 from ..output.folder import TIMESERIES
 from ..output.pressure_figures import p1_axes
+from ..scenes.dam_break_pressure import peer_metrics
 from .refinement import NO_SERIES, metric_value, series_of
 
 FIGURES = {"arrival": "arrival", "first_peak": "first peak", "impact_impulse": "impact impulse",
@@ -54,27 +59,107 @@ REFERENCES = (("Buchner (2002)", "experiment", "experiment"),
               ("TrixiParticles EDAC", "converged", "H/400"))
 """The reference curves' rows: name, the metrics' prefix (scenes/dam_break_pressure.py) and
 the resolution column's entry."""
+PEERS = (("edac", "TrixiParticles EDAC"), ("wcsph", "TrixiParticles WCSPH"))
+"""The peer's schemes (lagbench.data.reference.peer_p1) set beside each resolution the
+cases ran at, where it published one, and their names in the table."""
 
 
 def comparison_table(groups: list[tuple[str, pd.DataFrame]]) -> pd.DataFrame:
-    """P1's figures per case, then the experiment's and the converged curve's (from the
-    cases' own ``experiment_*`` and ``converged_*`` metrics, computed like the run's)."""
-    rows, references = [], {}
+    """P1's figures per case; the peer's at each resolution the cases ran at, where it
+    published a curve; then the experiment's and the converged curve's (from the cases' own
+    ``experiment_*`` and ``converged_*`` metrics, computed like the run's)."""
+    rows, references, resolutions = [], {}, set()
     for label, group in groups:
         for _, case in group.iterrows():
-            row = {"strategy": label, "resolution": f"H/{_resolution(case)}"}
-            row |= {head: metric_value(case, f"p1_{key}") for key, head in FIGURES.items()}
-            row["mean |diff| [2, 7]"] = metric_value(case, "p1_mad_2_7")
-            row[CONVERGED_DIFF] = metric_value(case, "p1_mad_converged")
-            rows.append(row)
+            resolutions.add(_resolution(case))
+            rows.append({"strategy": label, "resolution": f"H/{_resolution(case)}"}
+                        | _figures(lambda key, case=case: metric_value(case, key)))
             for name, prefix, resolution in REFERENCES:
                 if name not in references and math.isfinite(
                         metric_value(case, f"{prefix}_arrival")):
                     references[name] = {"strategy": name, "resolution": resolution} | {
                         head: metric_value(case, f"{prefix}_{key}")
                         for key, head in FIGURES.items()}
+    for n in sorted(resolutions):
+        for scheme, name in PEERS:
+            metrics = peer_metrics(scheme, n)
+            if metrics is not None:
+                rows.append({"strategy": name, "resolution": f"H/{n}"}
+                            | _figures(lambda key, m=metrics: m.get(key, math.nan)))
     rows += [references[name] for name, _, _ in REFERENCES if name in references]
     return pd.DataFrame(rows)
+
+
+def _figures(value) -> dict[str, float]:
+    """The table's figures of one curve, ``value(metric name)`` giving each."""
+    out = {head: value(f"p1_{key}") for key, head in FIGURES.items()}
+    out["mean |diff| [2, 7]"] = value("p1_mad_2_7")
+    out[CONVERGED_DIFF] = value("p1_mad_converged")
+    return out
+
+
+def _is_reference(strategy: pd.Series) -> pd.Series:
+    names = [name for name, _, _ in REFERENCES] + [name for _, name in PEERS]
+    return strategy.isin(names)
+
+
+def resolution_figure(groups: list[tuple[str, pd.DataFrame]], study_dir: Path, g: float,
+                      rho: float) -> Figure:
+    """One panel per resolution: every strategy's P1 there, beside the peer's curves at the
+    same resolution (where it published them), the converged curve and the experiment."""
+    by_resolution: dict[int, list[tuple[str, pd.Series]]] = {}
+    for label, group in groups:
+        for _, case in group.iterrows():
+            by_resolution.setdefault(_resolution(case), []).append((label, case))
+    fig = Figure(figsize=(10, 3.8 * len(by_resolution)), layout="constrained")
+    axes = fig.subplots(len(by_resolution), 1, squeeze=False).ravel()
+    for ax, (n, cases) in zip(axes, sorted(by_resolution.items()), strict=True):
+        for label, case in cases:
+            series = _series(study_dir, case)
+            if series is not None:
+                H = _height(case)
+                ax.plot(series["t"] * math.sqrt(g / H), series["sensor_p1"] / (rho * g * H),
+                        lw=0.8, label=label)
+        for (scheme, name), style in zip(PEERS, (":", "-."), strict=True):
+            try:
+                peer = peer_p1(scheme, n)
+            except KeyError:
+                continue
+            ax.plot(peer["t_nd"], peer["p_nd"], ls=style, lw=0.9, color="0.25",
+                    label=f"{name}, H/{n}")
+        p1_axes(ax)
+        ax.set_title(f"P1 at H/{n}", fontsize=9)
+        ax.legend(fontsize=7)
+    return fig
+
+
+def distance_figure(comparison: pd.DataFrame) -> Figure:
+    """The mean absolute difference from the converged curve against the particles per
+    height, per strategy and for the peer's schemes, on logarithmic axes."""
+    fig = Figure(figsize=(6.5, 4.2), layout="constrained")
+    ax = fig.subplots()
+    rows = comparison[comparison["resolution"].str.startswith("H/")
+                      & (comparison[CONVERGED_DIFF] > 0)]
+    for strategy, group in rows.groupby("strategy", sort=False):
+        n = group["resolution"].str[2:].astype(int)
+        peer = strategy in [name for _, name in PEERS]
+        ax.plot(n, group[CONVERGED_DIFF], ls="--" if peer else "-", marker="o", ms=4,
+                color="0.35" if peer else None, mfc="none" if peer else None, label=strategy)
+    if rows.empty:
+        ax.text(0.5, 0.5, "no curve covers [2.4, 6.4]", ha="center", transform=ax.transAxes)
+        return fig
+    ax.set(xscale="log", yscale="log", xlabel="particles per column height H/l0",
+           ylabel="mean |p - p_converged| / (ρ g H), [2.4, 6.4]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+    return fig
+
+
+def _series(study_dir: Path, case: pd.Series) -> pd.DataFrame | None:
+    try:
+        return pd.read_csv(Path(study_dir) / case["folder"] / TIMESERIES)
+    except (OSError, pd.errors.EmptyDataError):
+        return None
 
 
 def difference_text(table: pd.DataFrame) -> str:
@@ -84,7 +169,7 @@ def difference_text(table: pd.DataFrame) -> str:
         return ""
     exp = measured.iloc[0]
     sentences = []
-    cases = table[~table["strategy"].isin([name for name, _, _ in REFERENCES])]
+    cases = table[~_is_reference(table["strategy"])]
     for label, group in cases.groupby("strategy", sort=False):
         fine = group.iloc[-1]
         ratio = {head: fine[head] / exp[head]
@@ -111,9 +196,8 @@ def p1_section(table: pd.DataFrame, study_dir: Path, g: float = 9.81,
     axes = fig.subplots(len(groups), 1, squeeze=False).ravel()
     for ax, (label, group) in zip(axes, groups, strict=True):
         for _, case in group.iterrows():
-            try:
-                series = pd.read_csv(Path(study_dir) / case["folder"] / TIMESERIES)
-            except (OSError, pd.errors.EmptyDataError):
+            series = _series(study_dir, case)
+            if series is None:
                 continue
             H = _height(case)
             mad = metric_value(case, "p1_mad_2_7")
@@ -127,9 +211,16 @@ def p1_section(table: pd.DataFrame, study_dir: Path, g: float = 9.81,
     comparison = comparison_table(groups)
     text = ("Sensor P1 (8.4 mm, centred 6 mm above the floor on the right wall) of "
             "dam_break_pressure against the experiment, in units of rho g H and t sqrt(g/H); "
-            "|diff| is the mean absolute difference over t sqrt(g/H) in [2, 7]. "
-            f"{difference_text(comparison)} {LITERATURE}")
+            "|diff| is the mean absolute difference over t sqrt(g/H) in [2, 7]; beside it, "
+            "the peer's (TrixiParticles) EDAC and WCSPH curves at the same resolution and "
+            "the mean absolute difference of every curve from the converged one (EDAC at "
+            f"H/400) over [2.4, 6.4]. {difference_text(comparison)} {LITERATURE}")
     return {"title": "Wall pressure against Buchner (2002)", "text": text,
-            "figures": [("P1 against Buchner (2002), per strategy and resolution.", fig)],
-            "tables": [("P1's figures per case, coarse to fine, and the experiment's.",
-                        comparison)]}
+            "figures": [("P1 against Buchner (2002), per strategy and resolution.", fig),
+                        ("P1 per resolution, beside the peer's curves at that resolution.",
+                         resolution_figure(groups, study_dir, g, rho)),
+                        ("P1's mean absolute difference from the converged curve against "
+                         "the resolution, lagbench's strategies and the peer's schemes.",
+                         distance_figure(comparison))],
+            "tables": [("P1's figures per case, coarse to fine, the peer's at the same "
+                        "resolutions, and the experiment's.", comparison)]}
