@@ -99,10 +99,12 @@ The presets, each the reading of its sources written out in full (every key of
     free-surface test flags (``gradient = "sph:surface=least_squares"``,
     strategies/gradient.py): at p_i = 0 the symmetric form is the difference form over a
     cloud cut in half, which reads about half a hydrostatic gradient and pushes the top row
-    sideways. The fluid-wall collisions are elastic (restitution 1): they keep a particle
-    from passing the wall's particles and remove no energy. With the preset's restitution
-    0.2 a drop of the seed dam break's returning jet, flagged and at p = 0, meets the left
-    wall at 2.7 m/s between two wall particles and crosses it at t = 0.879 s.
+    sideways. The fluid-wall collisions are elastic (restitution 1) and remove no energy.
+    With ``sph_viscous_mach``'s restitution 0.2 a drop of the seed dam break's returning
+    jet, flagged and at p = 0, meets the left wall at 2.7 m/s, is turned by a wall particle
+    below it, keeps its speed towards the wall and crosses it between two wall particles at
+    t = 0.879 s. From 0.5 l0 the collisions leave a gap: a particle passing midway between
+    two wall particles, l0 apart, is 0.5 l0 from each and meets neither.
 ``divergence_quartic``
     Incompressible pressure (eq. 19, no alpha: alpha p would swamp the Laplacian term at
     MPa pressures) with the divergence source b = -dt div u* (the mixed source at gamma =

@@ -70,10 +70,14 @@ def test_shipped_study_expands_to_the_asked_cases():
     cases = expand(load_study(ROOT / "studies" / "dam_break_refinement.toml"))
     seed = [c for c in cases if c.scene == "dam_break"]
     pressure = [c for c in cases if c.scene == "dam_break_pressure"]
-    assert len(seed) == 9 and len(pressure) == 3
+    assert len(seed) == 9 and len(pressure) == 6
     assert {c.overrides["l0"] for c in seed} == {0.0073, 0.00365, 0.001825}
     assert {c.overrides["approximation"] for c in seed} == {"mls2", "kernel", "mls1"}
-    assert {c.config.l0 for c in pressure} == {0.6 / 40, 0.6 / 80, 0.6 / 160}
+    from lagbench.methods import DEFAULT_METHOD
+
+    for method in (DEFAULT_METHOD, "sph_surface_ls"):
+        assert {c.config.l0 for c in pressure if c.config.method == method} == {
+            0.6 / 40, 0.6 / 80, 0.6 / 160}
 
 
 @pytest.mark.slow

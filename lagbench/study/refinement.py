@@ -145,7 +145,10 @@ def series_of(table: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
         for group in groups:
             first = group.iloc[0]
             named = varying_refined if group["l0"].nunique() > 1 else varying
-            label = ", ".join(f"{k}={first[k]}" for k in named) or "default"
+            # A study of one method names its series by the method, not as the default.
+            label = ", ".join(f"{k}={first[k]}" for k in named) or (
+                str(first["method"]) if "method" in first and pd.notna(first["method"])
+                else "default")
             out.append((scene, label, group.sort_values("l0", ascending=False)))
     return out
 
