@@ -135,23 +135,26 @@ def resolution_figure(groups: list[tuple[str, pd.DataFrame]], study_dir: Path, g
 
 def distance_figure(comparison: pd.DataFrame) -> Figure:
     """The mean absolute difference from the converged curve against the particles per
-    height, per strategy and for the peer's schemes, on logarithmic axes."""
-    fig = Figure(figsize=(6.5, 4.2), layout="constrained")
+    height, per strategy run at two resolutions or more and for the peer's schemes, on
+    logarithmic axes."""
+    fig = Figure(figsize=(9.5, 4.2), layout="constrained")
     ax = fig.subplots()
     rows = comparison[comparison["resolution"].str.startswith("H/")
                       & (comparison[CONVERGED_DIFF] > 0)]
+    rows = rows[rows.groupby("strategy")["resolution"].transform("nunique") > 1]
     for strategy, group in rows.groupby("strategy", sort=False):
         n = group["resolution"].str[2:].astype(int)
         peer = strategy in [name for _, name in PEERS]
         ax.plot(n, group[CONVERGED_DIFF], ls="--" if peer else "-", marker="o", ms=4,
                 color="0.35" if peer else None, mfc="none" if peer else None, label=strategy)
     if rows.empty:
-        ax.text(0.5, 0.5, "no curve covers [2.4, 6.4]", ha="center", transform=ax.transAxes)
+        ax.text(0.5, 0.5, "no series of two resolutions covers [2.4, 6.4]", ha="center",
+                transform=ax.transAxes)
         return fig
     ax.set(xscale="log", yscale="log", xlabel="particles per column height H/l0",
            ylabel="mean |p - p_converged| / (ρ g H), [2.4, 6.4]")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     return fig
 
 
