@@ -258,6 +258,16 @@ def test_a_parameter_another_scene_sets_leaves_every_case_in_a_series():
         "method=at_rest", "method=paper"]
 
 
+def test_a_study_of_one_method_names_its_series_by_the_method():
+    from lagbench.study.refinement import series_of
+
+    rows = [{"scene": "dam_break_pressure", "method": "sph_surface_ls", "l0": 0.6 / n,
+             "status": "ok"} for n in (40, 80, 160)]
+    assert [label for _, label, _ in series_of(pd.DataFrame(rows))] == ["sph_surface_ls"]
+    rows = [{"scene": "dam_break", "l0": l0, "status": "ok"} for l0 in (0.0073, 0.00365)]
+    assert [label for _, label, _ in series_of(pd.DataFrame(rows))] == ["default"]
+
+
 def test_the_distance_figure_draws_each_strategy_and_each_peer_scheme_over_resolution():
     from lagbench.study.wall_pressure import CONVERGED_DIFF, distance_figure
 
