@@ -102,9 +102,9 @@ The presets, each the reading of its sources written out in full (every key of
     sideways. The fluid-wall collisions are elastic (restitution 1) and remove no energy.
     With ``sph_viscous_mach``'s restitution 0.2 a drop of the seed dam break's returning
     jet, flagged and at p = 0, meets the left wall at 2.7 m/s, is turned by a wall particle
-    below it, keeps its speed towards the wall and crosses it between two wall particles at
-    t = 0.879 s. From 0.5 l0 the collisions leave a gap: a particle passing midway between
-    two wall particles, l0 apart, is 0.5 l0 from each and meets neither.
+    below it, keeps 2.4 m/s of its speed towards the wall and crosses it between two wall
+    particles at t = 0.879 s. From 0.5 l0 the collisions leave a gap: a particle passing
+    midway between two wall particles, l0 apart, is 0.5 l0 from each and meets neither.
 ``divergence_quartic``
     Incompressible pressure (eq. 19, no alpha: alpha p would swamp the Laplacian term at
     MPa pressures) with the divergence source b = -dt div u* (the mixed source at gamma =

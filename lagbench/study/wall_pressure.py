@@ -62,6 +62,7 @@ the resolution column's entry."""
 PEERS = (("edac", "TrixiParticles EDAC"), ("wcsph", "TrixiParticles WCSPH"))
 """The peer's schemes (lagbench.data.reference.peer_p1) set beside each resolution the
 cases ran at, where it published one, and their names in the table."""
+PEER_NAMES = tuple(name for _, name in PEERS)
 
 
 def comparison_table(groups: list[tuple[str, pd.DataFrame]]) -> pd.DataFrame:
@@ -99,12 +100,31 @@ def _figures(value) -> dict[str, float]:
 
 
 def _is_reference(strategy: pd.Series) -> pd.Series:
-    names = [name for name, _, _ in REFERENCES] + [name for _, name in PEERS]
-    return strategy.isin(names)
+    return strategy.isin([name for name, _, _ in REFERENCES] + list(PEER_NAMES))
 
 
-def resolution_figure(groups: list[tuple[str, pd.DataFrame]], study_dir: Path, g: float,
-                      rho: float) -> Figure:
+Curves = dict[str, tuple[pd.Series, pd.Series]]
+"""P1 per case folder, as (t sqrt(g/H), p / (rho g H))."""
+
+
+def p1_curves(groups: list[tuple[str, pd.DataFrame]], study_dir: Path, g: float,
+              rho: float) -> Curves:
+    """Every case's P1, nondimensional, read once from its time series (a case without
+    one is left out)."""
+    curves: Curves = {}
+    for _, group in groups:
+        for _, case in group.iterrows():
+            try:
+                series = pd.read_csv(Path(study_dir) / case["folder"] / TIMESERIES)
+            except (OSError, pd.errors.EmptyDataError):
+                continue
+            H = _height(case)
+            curves[case["folder"]] = (series["t"] * math.sqrt(g / H),
+                                      series["sensor_p1"] / (rho * g * H))
+    return curves
+
+
+def resolution_figure(groups: list[tuple[str, pd.DataFrame]], curves: Curves) -> Figure:
     """One panel per resolution: every strategy's P1 there, beside the peer's curves at the
     same resolution (where it published them), the converged curve and the experiment."""
     by_resolution: dict[int, list[tuple[str, pd.Series]]] = {}
@@ -115,11 +135,8 @@ def resolution_figure(groups: list[tuple[str, pd.DataFrame]], study_dir: Path, g
     axes = fig.subplots(len(by_resolution), 1, squeeze=False).ravel()
     for ax, (n, cases) in zip(axes, sorted(by_resolution.items()), strict=True):
         for label, case in cases:
-            series = _series(study_dir, case)
-            if series is not None:
-                H = _height(case)
-                ax.plot(series["t"] * math.sqrt(g / H), series["sensor_p1"] / (rho * g * H),
-                        lw=0.8, label=label)
+            if case["folder"] in curves:
+                ax.plot(*curves[case["folder"]], lw=0.8, label=label)
         for (scheme, name), style in zip(PEERS, (":", "-."), strict=True):
             try:
                 peer = peer_p1(scheme, n)
@@ -144,7 +161,7 @@ def distance_figure(comparison: pd.DataFrame) -> Figure:
     rows = rows[rows.groupby("strategy")["resolution"].transform("nunique") > 1]
     for strategy, group in rows.groupby("strategy", sort=False):
         n = group["resolution"].str[2:].astype(int)
-        peer = strategy in [name for _, name in PEERS]
+        peer = strategy in PEER_NAMES
         ax.plot(n, group[CONVERGED_DIFF], ls="--" if peer else "-", marker="o", ms=4,
                 color="0.35" if peer else None, mfc="none" if peer else None, label=strategy)
     if rows.empty:
@@ -156,13 +173,6 @@ def distance_figure(comparison: pd.DataFrame) -> Figure:
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     return fig
-
-
-def _series(study_dir: Path, case: pd.Series) -> pd.DataFrame | None:
-    try:
-        return pd.read_csv(Path(study_dir) / case["folder"] / TIMESERIES)
-    except (OSError, pd.errors.EmptyDataError):
-        return None
 
 
 def difference_text(table: pd.DataFrame) -> str:
@@ -195,19 +205,18 @@ def p1_section(table: pd.DataFrame, study_dir: Path, g: float = 9.81,
     groups = [(label, group) for scene, label, group in series_of(rows)]
     if not groups:
         return None
+    curves = p1_curves(groups, study_dir, g, rho)
     fig = Figure(figsize=(10, 3.8 * len(groups)), layout="constrained")
     axes = fig.subplots(len(groups), 1, squeeze=False).ravel()
     for ax, (label, group) in zip(axes, groups, strict=True):
         for _, case in group.iterrows():
-            series = _series(study_dir, case)
-            if series is None:
+            if case["folder"] not in curves:
                 continue
-            H = _height(case)
             mad = metric_value(case, "p1_mad_2_7")
             note = f", |diff| {mad:.3f}" if math.isfinite(mad) else ""
             status = "" if case["reason"] == "ok" else " (failed)"
-            ax.plot(series["t"] * math.sqrt(g / H), series["sensor_p1"] / (rho * g * H),
-                    lw=0.8, label=f"H/{_resolution(case)}{status}{note}")
+            ax.plot(*curves[case["folder"]], lw=0.8,
+                    label=f"H/{_resolution(case)}{status}{note}")
         p1_axes(ax)
         ax.set_title(f"P1, {label}", fontsize=9)
         ax.legend(fontsize=7)
@@ -221,7 +230,7 @@ def p1_section(table: pd.DataFrame, study_dir: Path, g: float = 9.81,
     return {"title": "Wall pressure against Buchner (2002)", "text": text,
             "figures": [("P1 against Buchner (2002), per strategy and resolution.", fig),
                         ("P1 per resolution, beside the peer's curves at that resolution.",
-                         resolution_figure(groups, study_dir, g, rho)),
+                         resolution_figure(groups, curves)),
                         ("P1's mean absolute difference from the converged curve against "
                          "the resolution, lagbench's strategies and the peer's schemes.",
                          distance_figure(comparison))],
