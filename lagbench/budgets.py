@@ -70,6 +70,17 @@ face). The energy scale of the relative figures is E_k + E_p at the start. Per s
 
 The semi-implicit step itself changes E by -m g^2 dt^2 / 2 per particle and step in free
 fall (tests/test_budgets.py); the budgets do not attribute that part.
+
+Outflow
+-------
+A particle that leaves a tank over the top of a side wall is taken out of the run
+(Stepper.check). The volume and the energy above are those of the fluid left in the
+domain; what left is measured beside them, so that a run whose jet overtops a wall is not
+read as one that compressed its fluid or dissipated its energy: ``outflow_volume``, V0
+per particle taken out (a lone droplet's own measure), and ``outflow_energy``, the
+E_k + E_p each carried at the step it left (``energy_outflow`` per step), both as
+fractions of the same references as the figures they stand beside, with
+``outflow_particles`` the count.
 """
 
 from __future__ import annotations
@@ -156,6 +167,12 @@ class Budget:
             return float("nan")
         return fluid_volume(particles.position[particles.kind == FLUID], self.l0)
 
+    def carried_out(self, particles: ParticleSet, indices: np.ndarray) -> float:
+        """E_k + E_p (J/m in 2-D) of the particles ``indices``, as they leave the domain."""
+        x, u = particles.position[indices], particles.velocity[indices]
+        return self.mass * (0.5 * float((u**2).sum())
+                            + float(-(x @ self.gravity).sum()) - len(x) * self.base)
+
     def clipping(self, clipped: np.ndarray, raw: np.ndarray, dt: float, rows) -> float:
         """E with the clipped velocities minus E with the unclipped ones (module
         docstring), from the fluid rows of both."""
@@ -218,8 +235,17 @@ def budget_metrics(series, budget: Budget, particles: ParticleSet,
         "clipping_energy_change": float(series["energy_clipping"].sum() / scale),
         "viscous_energy_change": float(series["energy_viscosity"].sum() / scale),
     }
+    if "n_removed" in series.columns and not budget.periodic:
+        taken = int(series["n_removed"].iloc[-1]) if len(series) else 0
+        carried = series["energy_outflow"].sum() if "energy_outflow" in series.columns else 0.0
+        out |= {"outflow_particles": float(taken),
+                "outflow_volume": taken * budget.l0**particles.dim / ref.volume,
+                "outflow_energy": float(carried / scale)}
     worst = out["volume_rel_error_max"]
     if np.isfinite(worst) and abs(worst) > volume_limit:
         out["volume_warning"] = (f"the fluid's volume changed by {100 * worst:+.2f} % of its "
                                  f"initial value (volume_limit {100 * volume_limit:g} %)")
+        if out.get("outflow_particles"):
+            out["volume_warning"] += (f"; {100 * out['outflow_volume']:.2f} % left the domain "
+                                      f"over its walls")
     return out

@@ -49,6 +49,9 @@ class StepRecord:
     energy_viscosity: float = math.nan
     """The energy the step's collisions, shifting, pressure clipping and viscosity changed
     (J/m)."""
+    energy_outflow: float = 0.0
+    """The energy (J/m) the particles taken out at the end of the step carried out of the
+    domain (lagbench.budgets)."""
     observables: dict = field(default_factory=dict)
 
 

@@ -297,7 +297,11 @@ class Stepper:
         out = np.any((x < self.setup.fluid_lower) | (x > self.setup.fluid_upper), axis=1)
         over = out & (x[:, 1] > self.setup.overflow_height)
         if over.any():
-            self.remove(np.flatnonzero(self.fluid)[over])
+            leaving = np.flatnonzero(self.fluid)[over]
+            if self.budget is not None:
+                record.energy_outflow = self.budget.carried_out(ps, leaving)
+            self.remove(leaving)
+            record.n_removed = self.n_removed
             out = out[~over]
             x = x[~over]
         if out.any():

@@ -7,9 +7,10 @@ import dataclasses
 import json
 
 import numpy as np
+import pandas as pd
 import pytest
 
-from lagbench.budgets import VOLUME_EVERY, Budget, fluid_volume
+from lagbench.budgets import VOLUME_EVERY, Budget, budget_metrics, fluid_volume
 from lagbench.config import build_config
 from lagbench.particles import FLUID, ParticleSet, lattice
 from lagbench.scenes.base import Setup
@@ -167,3 +168,38 @@ def test_a_strained_lattice_keeps_its_area():
     for stretch, bound in ((0.6, 1.5e-3), (exact_axes(0.0076)[1], 6e-3)):
         strained = x * np.array([stretch, 1 / stretch])
         assert abs(fluid_volume(strained, 0.05) / start - 1) < bound
+
+
+def test_particles_leaving_over_a_wall_carry_their_volume_and_energy():
+    """A particle above the right wall's top and beyond it is taken out at the end of the
+    step: the step's record holds the E_k + E_p it carried, the count, and the summary
+    its V0 = l0^2 as a fraction of the initial volume, beside the fluid left in the tank."""
+    config = build_config("dam_break", {"l0": 0.0146, "t_end": 0.01})
+    stepper = Stepper(config, config.scene_object().build(config))
+    records = run_steps(stepper, 0.005)
+    ps, setup, budget = stepper.ps, stepper.setup, stepper.budget
+    leaving = int(np.flatnonzero(ps.kind == FLUID)[0])
+    ps.position[leaving] = [setup.fluid_upper[0] + config.l0, setup.overflow_height + 0.05]
+    ps.velocity[leaving] = [1.5, 2.0]
+    # Budget.base is the base's -g . x (the potential per unit mass there).
+    potential = config.g * ps.position[leaving, 1] - budget.base
+    expected = budget.mass * (0.5 * (1.5**2 + 2.0**2) + potential)
+    n_fluid = ps.count(FLUID)
+    stepper.check(records[-1])
+    assert records[-1].energy_outflow == pytest.approx(expected, rel=1e-12)
+    assert records[-1].n_removed == 1 and stepper.ps.count(FLUID) == n_fluid - 1
+    records += run_steps(stepper, 0.01)
+    result_series = pd.DataFrame([dataclasses.asdict(r) for r in records])
+    metrics = budget_metrics(result_series, budget, stepper.ps, config.volume_limit)
+    assert metrics["outflow_particles"] == 1
+    assert metrics["outflow_volume"] == pytest.approx(config.l0**2 / budget.reference.volume,
+                                                      rel=1e-12)
+    assert metrics["outflow_energy"] == pytest.approx(expected / budget.reference.scale,
+                                                      rel=1e-12)
+
+
+def test_a_run_with_no_outflow_says_so():
+    config = build_config("hydrostatic", {"l0": 0.0146, "t_end": 0.02})
+    m = simulate(config).metrics
+    assert m["outflow_particles"] == 0 and m["outflow_volume"] == 0.0
+    assert m["outflow_energy"] == 0.0

@@ -1,6 +1,6 @@
 """The run figure of the budgets (PNG): the fluid's volume, its energy, and the energy the
-collisions, the shifting, the pressure clipping and a viscosity changed, against time
-(lagbench.budgets defines each)."""
+collisions, the shifting, the pressure clipping and a viscosity changed and the particles
+taken out over the walls carried away, against time (lagbench.budgets defines each)."""
 
 from __future__ import annotations
 
@@ -32,11 +32,20 @@ def budget_figure(series: pd.DataFrame, metrics: Mapping[str, float | str | None
     measured = series["volume"].notna().to_numpy()
     if isinstance(v0, float) and v0 > 0:
         volume_ax.plot(t[measured], 100 * (series["volume"][measured] / v0 - 1), ".-", ms=2,
-                       lw=0.8, color="tab:blue")
+                       lw=0.8, color="tab:blue", label="in the domain")
     limit = metrics.get("volume_limit")
     if isinstance(limit, float):
         for sign in (-1, 1):
             volume_ax.axhline(100 * sign * limit, color="tab:red", lw=0.8, ls="--")
+    removed = series["n_removed"].to_numpy(float) if "n_removed" in series else None
+    outflow_volume = metrics.get("outflow_volume")
+    if (removed is not None and removed.any() and isinstance(outflow_volume, float)
+            and isinstance(v0, float) and v0 > 0):
+        each = outflow_volume * v0 / removed[-1]  # V0 = l0^d per particle taken out
+        outflow = series["volume"] + removed * each
+        volume_ax.plot(t[measured], 100 * (outflow[measured] / v0 - 1), ".-", ms=2, lw=0.8,
+                       color="tab:orange", label="with what left over the walls")
+        volume_ax.legend(fontsize=7)
     volume_ax.set(ylabel="V / V0 - 1 (%)")
     volume_ax.set_title("Fluid volume (occupied area, lagbench.budgets)", y=TITLE_Y,
                         fontsize=9)
@@ -49,6 +58,9 @@ def budget_figure(series: pd.DataFrame, metrics: Mapping[str, float | str | None
     energy_ax.legend(fontsize=7)
     for column, label in CHANGES:
         change_ax.plot(t, scale * series[column].cumsum(), lw=1.0, label=label)
+    if "energy_outflow" in series and series["energy_outflow"].any():
+        change_ax.plot(t, -scale * series["energy_outflow"].cumsum(), lw=1.0,
+                       label="carried out over the walls")
     change_ax.plot(t, scale * (kinetic + potential) - 100.0, lw=0.8, color="0.5",
                    label="total change")
     change_ax.set(xlabel="t (s)", ylabel="% of E0")
