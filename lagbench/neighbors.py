@@ -40,6 +40,8 @@ class NeighborList:
     counts: np.ndarray
     """Neighbours of each particle: np.diff(indptr)."""
     position: np.ndarray | None = None
+    box: np.ndarray | None = None
+    """The periodic lengths per axis (None: no periodic box)."""
 
     def sum(self, pair_values: np.ndarray) -> np.ndarray:
         """Per-particle sums of pair values (shape (npairs,) or (npairs, k)), in pair order."""
@@ -60,7 +62,8 @@ class NeighborList:
         counts, indptr, i, j, rij, dist = pair_subset(
             self.n, self.i, self.j, self.rij, self.dist, keep
         )
-        return NeighborList(self.n, self.radius, i, j, rij, dist, indptr, counts, self.position)
+        return NeighborList(self.n, self.radius, i, j, rij, dist, indptr, counts, self.position,
+                            self.box)
 
 
 def find_neighbors(
@@ -69,7 +72,9 @@ def find_neighbors(
     """All pairs within ``radius``; ``box`` gives periodic lengths per axis (or None)."""
     position = np.ascontiguousarray(position, dtype=float)
     counts, indptr, i, j, rij, dist = neighbour_pairs(position, radius, periodic_lengths(box))
-    return NeighborList(len(position), radius, i, j, rij, dist, indptr, counts, position)
+    lengths = None if box is None else np.asarray(box, dtype=float)
+    return NeighborList(len(position), radius, i, j, rij, dist, indptr, counts, position,
+                        lengths)
 
 
 def periodic_lengths(box: np.ndarray | None) -> np.ndarray:

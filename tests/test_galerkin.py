@@ -3,8 +3,11 @@ system solved by CG + smoothed aggregation, the alpha shape, refusals."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from lagbench.errors import ConfigError, SimulationFailure
@@ -115,9 +118,49 @@ def test_lumped_masses_cover_the_block():
     assert mass.sum() == pytest.approx(hull_area, rel=0.1)
 
 
-def test_refuses_periodic_pair_lists():
-    points = jittered_lattice((8, 8), L0)
-    pairs = find_neighbors(points, RADIUS * L0, box=np.array([8 * L0, 8 * L0]))
+def periodic_cloud(per_side, jitter, seed=0):
+    """A jittered lattice wrapped into a periodic box of side ``per_side`` l0."""
+    box = np.full(2, per_side * L0)
+    points = np.mod(jittered_lattice((per_side, per_side), L0, jitter, seed), box)
+    return points, box
+
+
+def test_periodic_mesh_tiles_the_torus():
+    """Every simplex of the torus once: the masses sum to the box's area, every particle has
+    one, and a triangulation of the torus has twice as many triangles as vertices."""
+    points, box = periodic_cloud(16, 0.2)
+    pairs = find_neighbors(points, RADIUS * L0, box=box)
+    mesh = GalerkinP1().mesh(pairs, L0)
+    K, mass = GalerkinP1().stiffness(pairs, L0)
+    assert mass.sum() == pytest.approx(box.prod(), rel=1e-12)
+    assert (mass > 0).all() and len(mesh.simplices) == 2 * len(points)
+    assert abs(K @ np.ones(len(points))).max() < 1e-12
+    assert abs(K - K.T).max() < 1e-12
+
+
+def test_periodic_poisson_converges():
+    """-lap p = f on the torus, p = sin(2 pi x / L) sin(2 pi y / L): the zero-mean solution of
+    K p = M f converges at second order on clouds jittered by 0.2 l0."""
+    errors, spacings = [], []
+    for per_side in (16, 32, 64):
+        points, box = periodic_cloud(per_side, 0.2, seed=per_side)
+        k = 2 * np.pi / box[0]
+        exact = np.sin(k * points[:, 0]) * np.sin(k * points[:, 1])
+        K, mass = GalerkinP1().stiffness(find_neighbors(points, RADIUS * L0, box=box), L0)
+        n = len(points)
+        # the zero-mean constraint borders the singular K
+        bordered = sp.bmat([[K, sp.csr_matrix(mass[:, None])], [mass[None, :], None]]).tocsc()
+        rhs = np.r_[mass * 2 * k**2 * exact, 0.0]
+        p = spla.spsolve(bordered, rhs)[:n]
+        errors.append(np.sqrt((mass * (p - exact) ** 2).sum() / (mass * exact**2).sum()))
+        spacings.append(1.0 / per_side)  # l0 over the wavelength
+    order = np.polyfit(np.log(spacings), np.log(errors), 1)[0]
+    assert order > 1.8, (errors, order)
+
+
+def test_refuses_a_pair_list_whose_rij_are_not_its_positions():
+    points, box = periodic_cloud(16, 0.0)
+    pairs = dataclasses.replace(find_neighbors(points, RADIUS * L0, box=box), box=None)
     with pytest.raises(ConfigError, match="periodic"):
         GalerkinP1().stiffness(pairs, L0)
 

@@ -167,9 +167,9 @@ grid = { l0 = [0.0146, 0.0292] }
 
 
 @pytest.mark.parametrize("name, distinct", [
-    ("seed_dam_break", 12), ("convergence", 292), ("stability", 77), ("scorecard", 390),
+    ("seed_dam_break", 12), ("convergence", 300), ("stability", 77), ("scorecard", 390),
     ("wall_pressure_refinement", 3), ("solver_tolerance", 16), ("courant_map", 24),
-    ("operator_consistency", 68)])
+    ("operator_consistency", 72)])
 def test_shipped_studies_build_every_case(name, distinct):
     """Every case's configuration and scene builds, so `lagbench study` accepts the file."""
     spec = load_study(STUDIES / f"{name}.toml")

@@ -195,10 +195,26 @@ def test_periodic_operators_see_across_the_box():
     assert error[face].max() < 1.2 * error[~face].max() < 0.02
 
 
-def test_galerkin_on_a_periodic_scene_is_refused_before_running():
+def test_galerkin_runs_the_periodic_taylor_green_vortex():
+    """The Galerkin Laplacian on the torus (its periodic images): with a consistent source
+    and gradient the vortex's pressure error after 0.02 s falls from 1/l0 = 16 to 32 as the
+    collocation Laplacian's does (0.110 to 0.043; Galerkin 0.126 to 0.041)."""
+    errors = []
+    for l0 in (1 / 16, 1 / 32):
+        result = simulate(build_config("taylor_green", {
+            "laplacian": "galerkin", "approximation": "mls1", "gradient": "mls",
+            "source": "mixed:gamma=0", "l0": l0, "t_end": 0.02}))
+        assert result.ok
+        errors.append(result.metrics["pressure_error_l2"])
+    assert errors[1] < 0.05 and errors[0] / errors[1] > 2.5
+
+
+def test_a_laplacian_without_a_periodic_box_is_refused_before_running(monkeypatch):
     from lagbench.errors import ConfigError
     from lagbench.simulation import build_stepper
+    from lagbench.strategies.laplacian import GalerkinP1
 
+    monkeypatch.setattr(GalerkinP1, "periodic", False)
     config = build_config("taylor_green", {"laplacian": "galerkin", "approximation": "mls1"})
     with pytest.raises(ConfigError, match="does not support the periodic box.*use collocation"):
         build_stepper(config)

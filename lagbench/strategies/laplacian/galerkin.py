@@ -32,6 +32,12 @@ has circumradius 1.07 l0 and stays, as the 2.1 l0 kernel cloud couples across it
 A node left without a simplex has no row; the pressure system treats it as an isolated
 particle (p = 0, see pressure._without_floating_islands).
 
+In a periodic box (the Taylor-Green vortex) the cloud is triangulated together with its
+images within ``PERIODIC_MARGIN`` circumradii of the box, and each simplex of the torus is
+kept once, as the image whose centroid lies in the box; its nodes are the particles the
+images came from. The masses then tile the box, and the Poisson problem on the torus
+converges at second order on clouds jittered by 0.2 l0 (tests/test_galerkin.py).
+
 Degenerate 3D input (five or more cospherical points, e.g. a perfect cubic lattice): qhull
 splits each cube on its own and stitches neighbours with zero-volume tetrahedra; these,
 and the near-flat slivers of a nearly perfect lattice (``min_quality``), are dropped, so
@@ -106,8 +112,8 @@ class GalerkinP1:
 
     rowwise = False
     """Its rows come from a triangulation of the whole cloud, not from per-row fits."""
-    periodic = False
-    """A Delaunay triangulation of the particles does not wrap around a periodic box."""
+    periodic = True
+    """In a periodic box the cloud is triangulated with its images (``periodic_images``)."""
 
     def check(self, approximation) -> None:
         """Any approximation: the Laplacian's own base is the linear hat functions; the
@@ -130,14 +136,24 @@ class GalerkinP1:
             return Mesh(np.zeros((0, dim + 1), int), np.zeros(0), np.zeros((0, dim + 1, dim)))
         from scipy.spatial import Delaunay, QhullError  # here: it slows every start-up
 
+        points, owner = position[nodes], nodes
+        if pairs.box is not None:
+            points, owner = periodic_images(points, nodes, pairs.box,
+                                            PERIODIC_MARGIN * self.max_circumradius * l0)
         try:
-            simplices = nodes[Delaunay(position[nodes]).simplices]
+            local = Delaunay(points).simplices
         except QhullError as exc:  # all points on a line (plane in 3D)
             raise SimulationFailure(
                 FailureReason.DEGENERATE_CLOUD,
                 f"galerkin: the cloud has no triangulation ({exc})",
             ) from None
-        x = position[simplices]
+        x = points[local]
+        if pairs.box is not None:
+            # Each simplex of the torus once: the image whose centroid lies in the box.
+            centroid = x.mean(axis=1)
+            inside = np.all((centroid >= 0) & (centroid < pairs.box), axis=1)
+            local, x = local[inside], x[inside]
+        simplices = owner[local]
         edges = x[:, 1:] - x[:, :1]  # rows e_k = x_k - x_0
         det = np.linalg.det(edges)
         # Quality: volume over that of a simplex with the longest edge on every axis. A
@@ -184,15 +200,35 @@ class GalerkinP1:
         )
 
 
+PERIODIC_MARGIN = 3.0
+"""The images of a periodic cloud reach this many times the largest kept circumradius
+beyond the box: a simplex of the box's first layer has its vertices within two
+circumradii of it, and the margin beyond keeps the triangulation there that of the torus."""
+
+
+def periodic_images(points: np.ndarray, owner: np.ndarray, box: np.ndarray,
+                    margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """The points of a periodic box with their images within ``margin`` beyond it, and the
+    index each came from (``owner`` of the original). The points lie in [0, box)."""
+    dim = points.shape[1]
+    shifts = np.stack(np.meshgrid(*([(-1, 0, 1)] * dim), indexing="ij"), -1).reshape(-1, dim)
+    shifts = shifts[np.argsort(np.abs(shifts).sum(axis=1), kind="stable")]  # (0, 0) first
+    images, owners = [], []
+    for shift in shifts:
+        moved = points + shift * box
+        near = np.all((moved >= -margin) & (moved < box + margin), axis=1)
+        images.append(moved[near])
+        owners.append(owner[near])
+    return np.concatenate(images), np.concatenate(owners)
+
+
 def _positions(pairs: NeighborList) -> np.ndarray:
     if pairs.position is None:
         raise ConfigError("laplacian 'galerkin' needs a pair list that keeps its positions")
     position = pairs.position
-    if len(pairs.i) and not np.allclose(
+    if pairs.box is None and len(pairs.i) and not np.allclose(
         position[pairs.j] - position[pairs.i], pairs.rij, rtol=0, atol=1e-9 * pairs.radius
     ):
-        raise ConfigError(
-            "laplacian 'galerkin' triangulates the particles and does not support periodic "
-            "boxes; use collocation"
-        )
+        raise ConfigError("laplacian 'galerkin': the pair list's rij are not its positions' "
+                          "differences (a periodic box without its lengths)")
     return position
