@@ -238,6 +238,8 @@ def budget_metrics(series, budget: Budget, particles: ParticleSet,
     if "n_removed" in series.columns and not budget.periodic:
         taken = int(series["n_removed"].iloc[-1]) if len(series) else 0
         carried = series["energy_outflow"].sum() if "energy_outflow" in series.columns else 0.0
+        if "n_reflected" in series.columns:
+            out["wall_reflections"] = float(series["n_reflected"].sum())
         out |= {"outflow_particles": float(taken),
                 "outflow_volume": taken * budget.l0**particles.dim / ref.volume,
                 "outflow_energy": float(carried / scale)}

@@ -76,6 +76,10 @@ class RunConfig:
     volume_limit: float = 0.01
     """The fraction of its initial volume the fluid may gain or lose (lagbench.budgets)
     before the run's summary warns (``volume_warning``); a warning, not a failure."""
+    wall_reflection: bool = False
+    """Mirror a fluid particle that crossed a tank's wall-particle line back into the tank,
+    its normal velocity reversed (strategies/collisions.reflect_at_faces), where it would
+    otherwise end the run as ``particle_escaped``."""
     collision_distance: float = 0.8
     """Pairs closer than this (in l0) collide inelastically after each step; 0 is off."""
     collision_restitution: float = 0.2

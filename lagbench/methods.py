@@ -104,7 +104,10 @@ The presets, each the reading of its sources written out in full (every key of
     jet, flagged and at p = 0, meets the left wall at 2.7 m/s, is turned by a wall particle
     below it, keeps 2.4 m/s of its speed towards the wall and crosses it between two wall
     particles at t = 0.879 s. From 0.5 l0 the collisions leave a gap: a particle passing
-    midway between two wall particles, l0 apart, is 0.5 l0 from each and meets neither.
+    midway between two wall particles, l0 apart, is 0.5 l0 from each and meets neither;
+    one that passes there is mirrored back into the tank (``wall_reflection``), as on the
+    seed dam break at Courant 0.5 and radius 2.1 l0 at 0.394 s. A run in which no
+    particle crosses is the same to the bit with it or without (tests/test_collision.py).
 ``divergence_quartic``
     Incompressible pressure (eq. 19, no alpha: alpha p would swamp the Laplacian term at
     MPa pressures) with the divergence source b = -dt div u* (the mixed source at gamma =
@@ -163,7 +166,7 @@ STRATEGY_KEYS = (
 )
 METHOD_KEYS = STRATEGY_KEYS + (
     "radius", "courant", "beta", "alpha", "collision_distance", "collision_restitution",
-    "collision_pairs",
+    "collision_pairs", "wall_reflection",
 )
 """The run keys a method sets and a scene's ``run_defaults`` may not."""
 
@@ -191,6 +194,7 @@ _PAPER = {
     "walls": "mps:wall_rows=approximation", "solver": "auto", "source": "density",
     "density_weight": "mps", "radius": 2.1, "courant": 0.2, "beta": 0.95, "alpha": 1e-6,
     "collision_distance": 0.0, "collision_restitution": 0.2, "collision_pairs": "all",
+    "wall_reflection": False,
     "shifting": "none", "viscosity": "none",
 }
 _REMEDIED = {
@@ -218,6 +222,7 @@ _SPH_VISCOUS_MACH = {
 }
 _SPH_SURFACE_LS = {
     **_SPH_VISCOUS_MACH, "gradient": "sph:surface=least_squares", "collision_restitution": 1.0,
+    "wall_reflection": True,
 }
 _DIVERGENCE_QUARTIC = {
     **_REMEDIED, "pressure": "incompressible", "source": "mixed:gamma=0", "gradient": "mls",

@@ -38,6 +38,8 @@ class StepRecord:
     cloud, or handed to the kernel row because the cloud is sparse or one-sided)."""
     n_removed: int = 0
     """Particles taken out so far (over the top of a side wall)."""
+    n_reflected: int = 0
+    """Particles the step mirrored back into the tank (``wall_reflection``)."""
     volume: float = math.nan
     """The fluid's volume (m^2 in 2-D; lagbench.budgets), every VOLUME_EVERY steps."""
     energy_kinetic: float = math.nan

@@ -44,7 +44,7 @@ from .particles import FLUID, ParticleSet, largest_norm, rows_where
 from .result import STAGES, StepRecord
 from .scenes.base import Setup
 from .strategies.approximation import Calibration
-from .strategies.collisions import collide, collision_candidates
+from .strategies.collisions import collide, collision_candidates, reflect_at_faces
 from .strategies.density_weight import number_density
 from .strategies.laplacian import pressure_stencil
 from .strategies.pressure.equations import assemble
@@ -228,6 +228,8 @@ class Stepper:
             ps, self.l0, dt, cfg.collision_distance, cfg.collision_restitution, self.setup.box,
             candidates, walls_only=cfg.collision_pairs == "wall",
         )
+        reflected = 0 if not cfg.wall_reflection else reflect_at_faces(
+            ps, self.setup.fluid_lower, self.setup.fluid_upper, self.setup.overflow_height)
         if self.setup.box is not None:
             ps.position[rows_f] = wrap(ps.position[rows_f], self.setup.box)
         energy_collided = self.budget.energy(ps)
@@ -250,6 +252,7 @@ class Stepper:
             n_surface=int(np.count_nonzero(surface & fluid)),
             n_fallback=n_fallback,
             n_removed=self.n_removed,
+            n_reflected=reflected,
             **budget,
             observables=observables,
         )

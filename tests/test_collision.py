@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from lagbench.config import build_config
 from lagbench.neighbors import find_neighbors
 from lagbench.particles import FLUID, WALL, ParticleSet
+from lagbench.simulation import simulate
 from lagbench.strategies.collisions import collide, collision_candidates
 
 
@@ -87,3 +89,46 @@ def test_an_elastic_collision_with_a_wall_reverses_the_normal_velocity_and_keeps
     np.testing.assert_allclose(u @ tangent, u0 @ tangent, rtol=1e-14)
     np.testing.assert_allclose(u @ u, u0 @ u0, rtol=1e-14)
     np.testing.assert_array_equal(ps.velocity[1], 0.0)
+
+
+def test_a_particle_past_the_wall_line_is_mirrored_back_elastically():
+    """reflect_at_faces: past a side bound below the wall's top, or past the floor at any
+    height, a fluid particle is mirrored across the bound with its normal velocity reversed
+    (its speed kept); above a side wall's top it is left to leave; inside, untouched."""
+    from lagbench.strategies.collisions import reflect_at_faces
+
+    position = np.array([[-0.03, 0.10],   # past the left bound, below the top
+                         [1.02, 0.20],    # past the right bound, below the top
+                         [-0.05, 0.60],   # past the left bound, above the top: leaves
+                         [0.40, -0.04],   # through the floor
+                         [0.50, 0.30],    # inside
+                         [-0.20, 0.10]])  # a wall particle
+    velocity = np.array([[-1.0, 0.5], [2.0, -1.0], [-1.0, 1.0], [0.3, -2.0], [1.0, 1.0],
+                         [0.0, 0.0]])
+    kind = np.array([FLUID] * 5 + [WALL])
+    ps = ParticleSet(position.copy(), velocity.copy(), kind, np.zeros(6, int), np.zeros(6),
+                     np.arange(6))
+    lower, upper = np.array([0.0, 0.0]), np.array([1.0, np.inf])
+    assert reflect_at_faces(ps, lower, upper, below=0.5) == 3
+    np.testing.assert_allclose(ps.position[:4], [[0.03, 0.10], [0.98, 0.20], [-0.05, 0.60],
+                                                 [0.40, 0.04]], rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(ps.velocity[:4], [[1.0, 0.5], [-2.0, -1.0], [-1.0, 1.0],
+                                                    [0.3, 2.0]])
+    np.testing.assert_array_equal(ps.position[4:], position[4:])
+    np.testing.assert_array_equal(ps.velocity[4:], velocity[4:])
+
+
+def test_wall_reflection_carries_a_run_that_would_leak_and_changes_no_other():
+    """sph_surface_ls at Courant 0.5 and radius 2.1 l0: a particle passes between two wall
+    particles at 0.394 s; mirrored back, the run reaches 0.4 s. At radius 3.0 l0 nothing
+    crosses, and the run is the same to the bit with the reflection or without."""
+    def run(**extra):
+        return simulate(build_config("dam_break", {
+            "method": "sph_surface_ls", "courant": 0.5, "t_end": 0.4, **extra}))
+
+    assert run(radius=2.1, wall_reflection="false").reason == "particle_escaped"
+    mirrored = run(radius=2.1)  # the preset mirrors
+    assert mirrored.ok and mirrored.metrics["wall_reflections"] >= 1
+    plain, guarded = run(radius=3.0, wall_reflection="false"), run(radius=3.0)
+    assert plain.ok and guarded.metrics["wall_reflections"] == 0
+    np.testing.assert_array_equal(plain.particles.position, guarded.particles.position)

@@ -168,11 +168,12 @@ def test_alpha_from_the_mach_number_brings_the_sph_drop_to_its_exact_axis():
 def test_elastic_wall_collisions_keep_the_surface_gradient_preset_inside_the_seed_tank():
     """sph_surface_ls (lagbench/methods.py): with restitution 0.2 a drop of the returning
     jet, flagged and at p = 0, passes between two wall particles at 0.879 s; elastic
-    collisions keep it in and remove no energy."""
+    collisions keep it in and remove no energy (the preset's wall reflection, off here,
+    would mirror it back)."""
     from lagbench.simulation import simulate
 
-    inelastic = simulate(build_config(
-        "dam_break", {"method": "sph_surface_ls", "collision_restitution": 0.2}))
+    inelastic = simulate(build_config("dam_break", {
+        "method": "sph_surface_ls", "collision_restitution": 0.2, "wall_reflection": False}))
     assert inelastic.reason == "particle_escaped", inelastic.status
     elastic = simulate(build_config("dam_break", {"method": "sph_surface_ls"}))
     assert elastic.ok, elastic.status

@@ -111,7 +111,7 @@ def test_a_lagbench_runs_own_time_series_scores_what_the_run_scored(dam_break_ru
     # and particles of its own, which another code's file does not carry.
     assert summary["metrics"] == {key: run["metrics"][key] for key in summary["metrics"]}
     budgets = ("volume_", "energy_", "collision_energy", "shifting_energy", "clipping_energy",
-               "viscous_energy", "outflow_")
+               "viscous_energy", "outflow_", "wall_reflections")
     assert all(key.startswith(budgets) for key in set(run["metrics"]) - set(summary["metrics"]))
     assert math.isfinite(run["metrics"]["front_error_mean_rel"])
     # The run ended at 0.65 s, before the seed paper's window of 0.75-0.85 s.

@@ -70,3 +70,29 @@ def collide(
         ps.velocity[rows] += du[rows]
         ps.position[rows] += dt * du[rows]
     return hits
+
+
+def reflect_at_faces(ps: ParticleSet, lower: np.ndarray, upper: np.ndarray,
+                     below: float) -> int:
+    """Mirror every fluid particle that has crossed a tank's bound back across it, with
+    the normal part of its velocity reversed (an elastic bounce: the kinetic energy is
+    kept); return how many were mirrored. ``lower`` / ``upper``: the bounds per axis (the
+    centre lines of the walls' first particle layer; +-inf for none). A side wall bounds
+    only the particles below ``below``, its top: a particle above it leaves the tank
+    (Stepper.check). It guards the gaps between wall particles, which pair collisions
+    from less than l0 / sqrt(2) leave open (a particle midway between two wall particles,
+    l0 apart, is l0 / 2 from each)."""
+    fluid = np.flatnonzero(ps.kind == FLUID)
+    x, u = ps.position[fluid], ps.velocity[fluid]
+    mirrored = np.zeros(len(fluid), dtype=bool)
+    for axis in range(ps.dim):
+        bounded = np.ones(len(fluid), dtype=bool) if axis == ps.dim - 1 else x[:, -1] < below
+        for bound, outward in ((lower[axis], -1.0), (upper[axis], 1.0)):
+            if not np.isfinite(bound):
+                continue
+            out = bounded & (outward * (x[:, axis] - bound) > 0)
+            x[out, axis] = 2 * bound - x[out, axis]
+            u[out, axis] = np.where(outward * u[out, axis] > 0, -u[out, axis], u[out, axis])
+            mirrored |= out
+    ps.position[fluid], ps.velocity[fluid] = x, u
+    return int(np.count_nonzero(mirrored))
