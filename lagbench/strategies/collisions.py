@@ -80,8 +80,8 @@ def reflect_at_faces(ps: ParticleSet, lower: np.ndarray, upper: np.ndarray,
     centre lines of the walls' first particle layer; +-inf for none). A side wall bounds
     only the particles below ``below``, its top: a particle above it leaves the tank
     (Stepper.check). It guards the gaps between wall particles, which pair collisions
-    from less than l0 / sqrt(2) leave open (a particle midway between two wall particles,
-    l0 apart, is l0 / 2 from each)."""
+    from 0.5 l0 or less leave open (a particle crossing the line midway between two wall
+    particles, l0 apart, is 0.5 l0 from each)."""
     fluid = np.flatnonzero(ps.kind == FLUID)
     x, u = ps.position[fluid], ps.velocity[fluid]
     mirrored = np.zeros(len(fluid), dtype=bool)
