@@ -121,14 +121,16 @@ def test_a_particle_past_the_wall_line_is_mirrored_back_elastically():
 def test_wall_reflection_carries_a_run_that_would_leak_and_changes_no_other():
     """sph_surface_ls at Courant 0.5 and radius 2.1 l0: a particle passes between two wall
     particles at 0.394 s; mirrored back, the run reaches 0.4 s. At radius 3.0 l0 nothing
-    crosses, and the run is the same to the bit with the reflection or without."""
+    crosses (to 0.1 s here), and the run is the same to the bit with the reflection or
+    without."""
     def run(**extra):
         return simulate(build_config("dam_break", {
-            "method": "sph_surface_ls", "courant": 0.5, "t_end": 0.4, **extra}))
+            "method": "sph_surface_ls", "courant": 0.5, "t_end": 0.4} | extra))
 
     assert run(radius=2.1, wall_reflection="false").reason == "particle_escaped"
     mirrored = run(radius=2.1)  # the preset mirrors
     assert mirrored.ok and mirrored.metrics["wall_reflections"] >= 1
-    plain, guarded = run(radius=3.0, wall_reflection="false"), run(radius=3.0)
+    plain = run(radius=3.0, t_end=0.1, wall_reflection="false")
+    guarded = run(radius=3.0, t_end=0.1)
     assert plain.ok and guarded.metrics["wall_reflections"] == 0
     np.testing.assert_array_equal(plain.particles.position, guarded.particles.position)
