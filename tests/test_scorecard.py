@@ -41,7 +41,8 @@ def test_bounds_decide_pass_and_fail(tmp_path):
         row("a peer of no column", "peers", wall=float("nan")),
         row("good", "hydrostatic", max_drift_l0=0.09, bottom_pressure_rel_error=-0.013),
         row("bad", "hydrostatic", max_drift_l0=0.25, bottom_pressure_rel_error=0.0),
-        row("good", "elliptical_drop", semi_major_axis_rel_error=-0.0032),
+        row("good", "elliptical_drop", semi_major_axis_rel_error=-0.0032,
+            volume_rel_error_end=-0.118),
         row("bad", "elliptical_drop", reason="pressure_blowup", t=0.006),
     ]
     for method, slope in (("good", 2.0), ("bad", 1.0)):
@@ -68,6 +69,8 @@ def test_bounds_decide_pass_and_fail(tmp_path):
     assert peer["bounds met"] == "1 of 1" and peer["run time"] == "-" and peer["hydrostatic"] == ""
     assert good["hydrostatic"].startswith("PASS") and bad["hydrostatic"].startswith("fail")
     assert bad["elliptical drop"] == "fail: pressure_blowup at 0.006 s (1 s)"
+    # The area is shown beside the bound, not bounded.
+    assert good["elliptical drop"] == "PASS: b -0.32 %, area -11.80 % (1 s)"
     assert good["poisson_mms"] == "PASS: orders 2.00 / 2.00 (4 s)"
     assert bad["poisson_mms"] == "fail: orders 2.00 / 1.00 (4 s)"
     assert good["stability"].startswith("PASS: 2/2 ok at 2.1 l0")

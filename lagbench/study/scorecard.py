@@ -97,7 +97,9 @@ def _drop(cases, study_dir) -> Score:
     if row["reason"] != "ok":
         return _failure(row), False
     error = float(row["semi_major_axis_rel_error"])
-    return f"b {_percent(error)}", abs(error) <= 0.005
+    area = _number(row, "volume_rel_error_end")
+    beside = f", area {_percent(area)}" if np.isfinite(area) else ""
+    return f"b {_percent(error)}{beside}", abs(error) <= 0.005
 
 
 def _order(cases: pd.DataFrame, metric: str) -> float:
@@ -151,7 +153,8 @@ COLUMNS = (
     Column("hydrostatic", ("hydrostatic",), "ok; drift <= 0.2 l0; bottom pressure within "
            "2 % of the exact rho g H", _hydrostatic),
     Column("elliptical drop", ("elliptical_drop",), "ok; semi-major axis within 0.5 % of the "
-           "exact solution (Monaghan 1994)", _drop),
+           "exact solution (Monaghan 1994); the change of its area (lagbench.budgets, the exact "
+           "flow keeps it) shown", _drop),
     Column("poisson_mms", ("poisson_mms",), "order of the L2 error >= 1.5 at jitter 0.2 "
            "(lattice / jitter 0.2 shown)", _poisson),
     Column("taylor_green", ("taylor_green order", "taylor_green survival"), "reaches "
