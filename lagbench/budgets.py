@@ -213,7 +213,9 @@ def budget_metrics(series, budget: Budget, particles: ParticleSet,
     start (``*_end`` at the final state, ``*_max`` the largest in magnitude over the
     measured steps and the end), and the collisions', shifting's and clipping's total
     change of the energy as fractions of the energy scale (``collision_energy_removed``
-    positive for energy removed); ``volume_warning`` when |volume_rel_error_max| exceeds
+    positive for energy removed); the outflow over the walls (module docstring) and the
+    particles the wall reflection mirrored back (``wall_reflections``, whose energy change
+    is the collisions'); ``volume_warning`` when |volume_rel_error_max| exceeds
     ``volume_limit``."""
     ref = budget.reference
     if not set(BUDGET_COLUMNS) <= set(series.columns):
@@ -235,11 +237,11 @@ def budget_metrics(series, budget: Budget, particles: ParticleSet,
         "clipping_energy_change": float(series["energy_clipping"].sum() / scale),
         "viscous_energy_change": float(series["energy_viscosity"].sum() / scale),
     }
+    if "n_reflected" in series.columns:
+        out["wall_reflections"] = float(series["n_reflected"].sum())
     if "n_removed" in series.columns and not budget.periodic:
         taken = int(series["n_removed"].iloc[-1]) if len(series) else 0
         carried = series["energy_outflow"].sum() if "energy_outflow" in series.columns else 0.0
-        if "n_reflected" in series.columns:
-            out["wall_reflections"] = float(series["n_reflected"].sum())
         out |= {"outflow_particles": float(taken),
                 "outflow_volume": taken * budget.l0**particles.dim / ref.volume,
                 "outflow_energy": float(carried / scale)}
