@@ -41,8 +41,8 @@ def budget_figure(series: pd.DataFrame, metrics: Mapping[str, float | str | None
     outflow_volume = metrics.get("outflow_volume")
     if (removed is not None and removed.any() and isinstance(outflow_volume, float)
             and isinstance(v0, float) and v0 > 0):
-        each = outflow_volume * v0 / removed[-1]  # V0 = l0^d per particle taken out
-        outflow = series["volume"] + removed * each
+        # outflow_volume is V0 = l0^d per particle taken out, over all of them at the end
+        outflow = series["volume"] + v0 * outflow_volume * removed / removed[-1]
         volume_ax.plot(t[measured], 100 * (outflow[measured] / v0 - 1), ".-", ms=2, lw=0.8,
                        color="tab:orange", label="with what left over the walls")
         volume_ax.legend(fontsize=7)

@@ -82,17 +82,21 @@ def reflect_at_faces(ps: ParticleSet, lower: np.ndarray, upper: np.ndarray,
     (Stepper.check). It guards the gaps between wall particles, which pair collisions
     from 0.5 l0 or less leave open (a particle crossing the line midway between two wall
     particles, l0 apart, is 0.5 l0 from each)."""
-    fluid = np.flatnonzero(ps.kind == FLUID)
-    x, u = ps.position[fluid], ps.velocity[fluid]
-    mirrored = np.zeros(len(fluid), dtype=bool)
+    fluid = ps.kind == FLUID
+    x = ps.position[rows_where(fluid)]  # read only: the hits are written through ``index``
+    index = np.flatnonzero(fluid)
+    mirrored = np.zeros(len(index), dtype=bool)
     for axis in range(ps.dim):
-        bounded = np.ones(len(fluid), dtype=bool) if axis == ps.dim - 1 else x[:, -1] < below
+        bounded = np.ones(len(index), dtype=bool) if axis == ps.dim - 1 else x[:, -1] < below
         for bound, outward in ((lower[axis], -1.0), (upper[axis], 1.0)):
             if not np.isfinite(bound):
                 continue
             out = bounded & (outward * (x[:, axis] - bound) > 0)
-            x[out, axis] = 2 * bound - x[out, axis]
-            u[out, axis] = np.where(outward * u[out, axis] > 0, -u[out, axis], u[out, axis])
+            if not out.any():
+                continue
+            hit = index[out]
+            ps.position[hit, axis] = 2 * bound - ps.position[hit, axis]
+            u = ps.velocity[hit, axis]
+            ps.velocity[hit, axis] = np.where(outward * u > 0, -u, u)
             mirrored |= out
-    ps.position[fluid], ps.velocity[fluid] = x, u
     return int(np.count_nonzero(mirrored))
